@@ -1,0 +1,68 @@
+# adaptive_sheet: make test | make figures | make bench | make install | make fuzz
+CC      ?= cc
+CXX     ?= c++
+PREFIX  ?= /usr/local
+DESTDIR ?=
+BUILD   ?= build
+# -ffp-contract=off: no fused multiply-adds, so results are bit-identical across builds
+# (the determinism hashes in tests/ depend on it)
+WARN    = -Wall -Wextra -Wpedantic -Werror
+CFLAGS  ?= -O2 -g
+CFLAGS  += -std=c99 $(WARN) -ffp-contract=off -I.
+CXXFLAGS ?= -O2 -g
+CXXFLAGS += -std=c++11 $(WARN) -ffp-contract=off -I.
+LDLIBS  = -lm
+
+TEST_SRC = $(wildcard tests/test_*.c)
+TEST_OBJ = $(patsubst tests/%.c,$(BUILD)/%.o,$(TEST_SRC))
+
+.PHONY: all test deps check-build figures bench install uninstall clean fuzz
+
+all: $(BUILD)/run_tests
+
+deps:
+	@bash tools/install-deps.sh
+
+$(BUILD):
+	@mkdir -p $(BUILD)
+
+$(BUILD)/%.o: tests/%.c adaptive_sheet.h tests/test.h | $(BUILD)
+	$(CC) $(CFLAGS) -c $< -o $@
+
+$(BUILD)/impl.o: tests/impl.c adaptive_sheet.h | $(BUILD)
+	$(CC) $(CFLAGS) -c $< -o $@
+
+$(BUILD)/runner.o: tests/runner.c tests/test.h | $(BUILD)
+	$(CC) $(CFLAGS) -c $< -o $@
+
+$(BUILD)/run_tests: $(BUILD)/runner.o $(BUILD)/impl.o $(TEST_OBJ)
+	$(CC) $(CFLAGS) $^ -o $@ $(LDLIBS)
+
+# The header as C++ and as C99 with every accumulation type (compile checks run by the tests).
+$(BUILD)/cpp_check: tests/cpp_check.cpp adaptive_sheet.h | $(BUILD)
+	$(CXX) $(CXXFLAGS) $< -o $@ $(LDLIBS)
+
+$(BUILD)/accum_%: tests/accum_check.c adaptive_sheet.h | $(BUILD)
+	$(CC) $(CFLAGS) -DASH_ACCUM=$* $< -o $@ $(LDLIBS)
+
+$(BUILD)/embed_example: examples/embed.c adaptive_sheet.h | $(BUILD)
+	$(CC) $(CFLAGS) $< -o $@ $(LDLIBS)
+
+check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example
+
+test: deps
+	@$(MAKE) --no-print-directory check-build $(BUILD)/run_tests
+	@bash tests/run_all.sh $(BUILD)
+
+install:
+	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib/pkgconfig
+	install -m 644 adaptive_sheet.h $(DESTDIR)$(PREFIX)/include/
+	@if [ -f render/ash_render.h ]; then install -m 644 render/ash_render.h $(DESTDIR)$(PREFIX)/include/; fi
+	sed -e 's|@PREFIX@|$(PREFIX)|g' tools/adaptive_sheet.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/adaptive_sheet.pc
+
+uninstall:
+	rm -f $(DESTDIR)$(PREFIX)/include/adaptive_sheet.h $(DESTDIR)$(PREFIX)/include/ash_render.h \
+	      $(DESTDIR)$(PREFIX)/lib/pkgconfig/adaptive_sheet.pc
+
+clean:
+	rm -rf $(BUILD)

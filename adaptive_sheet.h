@@ -1,0 +1,2410 @@
+/* adaptive_sheet.h - v0.1 - adaptively refined mass/spring sheets, in one C99 header.
+
+   Implements "Adaptive Refinement of Mass/Spring Simulations" (Hutchinson, Preston and Hewitt,
+   Eurographics Workshop on Computer Animation and Simulation, 1996): a cloth-like sheet is a grid
+   of masses joined by damped springs; where the sheet creases, the simulation backs up one
+   sub-step, activates 8 finer masses around the crease and re-runs the sub-step.
+
+   Do this:
+       #define ADAPTIVE_SHEET_IMPLEMENTATION
+   before you include this file in *one* C or C++ file to create the implementation.
+
+   QUICK START
+       ash_desc d = ash_desc_default();          // the paper's 10 x 10 sheet, S = 25, dS = 15
+       ash_sheet *sheet;
+       if (ash_create(&d, &sheet) != ASH_OK) ...;
+       ash_clamp(sheet, 0, 0, NULL, NULL);       // pin a corner where it is
+       for (int i = 0; i < 100; i++)
+           if (ash_step(sheet) != ASH_OK) puts(ash_last_error(sheet));
+       ash_mesh m; ash_get_mesh(sheet, &m);      // crack-free triangles, normals, uv, levels
+       ... upload m.positions, m.normals, m.indices ...
+       ash_mesh_free(sheet, &m);
+       ash_destroy(sheet);
+
+   CONFIGURATION (define before the implementation; each defaults as shown)
+       ASH_REAL          storage type of positions and velocities            (double)
+       ASH_ACCUM         0 long double, 1 double, 2 float, 3 compensated     (0)
+                         double (Neumaier) summation of the forces on a node
+       ASH_MALLOC/ASH_FREE  default allocator when the desc gives none; define both or neither
+       ASH_ASSERT        internal consistency checks                          (assert)
+       ASH_STATIC        make every public function static
+       ASH_USE_CCD       collide with convex hulls through libccd (issue 3)  (off)
+       ASH_USE_CHOLMOD   implicit Euler through CHOLMOD (issue 7)            (off)
+
+   UNITS  metres, kilograms, seconds, newtons; angles in degrees at the API.
+
+   THE MODEL (Sections 3 and 4 of the paper)
+     A level-0 grid of nx x ny masses spans size_x x size_y metres; every mass is joined to its
+     8 grid neighbours by springs (horizontal, vertical, both diagonals). A spring pulls with
+     k * extension + c * rate of extension along its direction (Section 6).
+
+     Levels. Level l has spacing h / 2^l. A mass "at level l" feels only the springs of the
+     level-l lattice through it and feels them only on the sub-steps of level l (every T / 2^l
+     of a step T), moving at its last velocity in between (Section 4.1). Refining a mass p at
+     level l (the split condition below) activates the 8 level-(l+1) lattice points around p
+     and raises p to level l+1 (Figure 3).
+
+     The refinement rules (desc.rule):
+       ASH_RULE_PAPER       every particle has the same mass m = M / (nx ny); a level-l spring
+                            has stiffness 2^l k and dashpot 2^l c (the paper doubles stiffness
+                            per level; we scale the dashpot with it so each level keeps the time
+                            constant c / k). A refined region carries 4^l times the mass per
+                            area of an unrefined one and 2^l times its stretch stiffness: this is
+                            the paper's rule, kept as the default, and measured by make bench.
+       ASH_RULE_CONSISTENT  the sheet keeps its mass per area and stretch stiffness however far
+                            it refines. Derivation: a sheet of width W strained by e carries
+                            (W / h) parallel springs each pulling k e h, a force W k e that does
+                            not depend on the spacing h; so a 2D network keeps its stretch
+                            stiffness when k is the same at every level. Mass per area is kept by
+                            giving each mass its lumped share of the area of the adaptive mesh
+                            (each leaf cell gives a quarter of its area to each corner; a corner
+                            that is not a mass passes its share to the two or four masses it is
+                            interpolated from), so masses quarter per level and the total is
+                            always exactly M. Then omega^2 = k / m grows 4x per level and the
+                            sub-step halves: omega dt is the same at every level. A dashpot of
+                            fixed c would damp the finest modes at a rate that grows 4x per
+                            level, which explicit Euler can follow only with dt ~ h^2; we use
+                            c / 2^l so the damping time constant shrinks with the sub-step.
+                            Refinement events conserve linear momentum: after masses are
+                            re-lumped the velocities of the masses whose mass changed get one
+                            common correction.
+
+     Split condition (Section 3.1). At a mass at level l, for each pair of opposite springs
+     (left/right, down/up, both diagonal pairs) the angle by which they deviate from a straight
+     line, in either direction, is compared with split_angle + l * split_angle_step; above it and
+     below max_level, the mass is refined. The check runs on the sub-steps of the mass's level.
+
+     Backing up (Section 4.2). A sub-step reads the state at its start from one buffer and writes
+     the new state into another. A split found after the sub-step "backs up" the crease point and
+     the active lattice neighbours that affect it to the start of that sub-step, activates the new
+     masses with positions and velocities interpolated (averaged) from the level below at that
+     instant, and re-runs the sub-step for that set. (Because forces are computed from the start
+     state, re-running the neighbours reproduces their sub-step exactly; we do it as the paper
+     does, and count it.) If the refinement makes a level finer than any before, the sub-step
+     shrinks, so the whole sub-step is re-run for every active mass at the new size.
+
+     Rules at the border between levels (the paper leaves them open; these are tested):
+       - A mass at level l feels the springs to its 8 level-l lattice neighbours and no others.
+       - A neighbour that is an active mass (at any level) is used as it is.
+       - A lattice point that is not active is a virtual point, interpolated from the level
+         below it: an edge midpoint from its 2 end points, a cell centre from its 4 corners,
+         recursively until active masses are reached (level 0 is always active). Its velocity is
+         interpolated the same way. A virtual point is not a mass: it receives no force.
+       - So a coarse mass feels the refined region only through the masses on its own lattice,
+         and a fine mass at the edge of a patch pulls on virtual points that move with the coarse
+         masses. Forces across a border are therefore one-sided and total momentum is not
+         exactly conserved while a sheet is refined (ash_momentum shows the drift; tests report
+         it); on a uniform grid every spring acts equally on both ends.
+
+     Time stepping. One ash_step advances T = time_step. Level 0 takes `substeps` sub-steps of
+     T / substeps; level l takes 2^l times as many. Explicit (forward) Euler, as in the paper:
+     a mass due at time t computes its acceleration from the state at t, moves with its old
+     velocity until its next due time and only then takes the new velocity. Symplectic Euler:
+     the new velocity is taken at once and the mass moves with it.
+
+     Flattened storage (Section 4.1). One grid at the finest level the room allows, as structs
+     of arrays with a level byte per node, starting with 2 levels of room and regenerated (every
+     value copied bit for bit) when refinement needs more, up to max_level. A binary tree (a
+     treap keyed by grid index) holds the active points; per-level lists taken from its in-order
+     walk drive the sub-step loop, so a sub-step costs O(active points), not O(grid).
+
+   ERRORS  Every function returns an ash_result; ash_last_error() gives the message of the last
+     failure on a sheet. A call that fails leaves the sheet exactly as it was (ash_state_hash is
+     unchanged); a step that diverges or runs out of memory is rolled back.
+
+   THREADS  No globals. A sheet may be used from one thread at a time; different sheets are
+     independent.
+
+   LICENSE  MIT, see the end of the file.
+*/
+#ifndef ADAPTIVE_SHEET_H
+#define ADAPTIVE_SHEET_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#define ASH_VERSION_MAJOR 0
+#define ASH_VERSION_MINOR 1
+
+#ifndef ASH_REAL
+#define ASH_REAL double
+#endif
+/* Storage type of positions and velocities. */
+typedef ASH_REAL ash_real;
+
+#ifdef ASH_STATIC
+#define ASHDEF static
+#else
+#define ASHDEF extern
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Result codes and their messages, in one list so they cannot drift apart. */
+#define ASH__RESULTS(X) \
+    X(ASH_OK, "ok") \
+    X(ASH_ERR_NULL, "a required pointer is NULL") \
+    X(ASH_ERR_NOT_FINITE, "a value is NaN or infinite") \
+    X(ASH_ERR_RANGE, "a value is out of its allowed range") \
+    X(ASH_ERR_SIZE, "a size is too large: the grid would overflow") \
+    X(ASH_ERR_NOMEM, "out of memory") \
+    X(ASH_ERR_UNSTABLE, "the time step exceeds the explicit integrator's stability bound") \
+    X(ASH_ERR_DIVERGED, "the step produced a non-finite value and was rolled back") \
+    X(ASH_ERR_STATE, "the call is not valid in the sheet's current state") \
+    X(ASH_ERR_UNAVAILABLE, "the feature was not compiled in") \
+    X(ASH_ERR_SOLVER, "the linear solver failed (matrix not positive definite)") \
+    X(ASH_ERR_PARSE, "malformed input")
+
+typedef enum ash_result {
+#define ASH__ENUM(name, msg) name,
+    ASH__RESULTS(ASH__ENUM)
+#undef ASH__ENUM
+    ASH_RESULT_COUNT
+} ash_result;
+
+typedef enum ash_rule {
+    ASH_RULE_PAPER = 0,     /* same particle mass at every level, stiffness doubled per level */
+    ASH_RULE_CONSISTENT = 1 /* mass per area and stretch stiffness kept at every level */
+} ash_rule;
+
+typedef enum ash_integrator {
+    ASH_EXPLICIT_EULER = 0,   /* forward Euler, the paper's */
+    ASH_SYMPLECTIC_EULER = 1, /* semi-implicit Euler: velocity first, then position */
+    ASH_IMPLICIT_EULER = 2    /* backward Euler, one Newton step (needs ASH_USE_CHOLMOD or CG) */
+} ash_integrator;
+
+/* Allocator hooks. free receives the size that was allocated. */
+typedef struct ash_allocator {
+    void *(*alloc)(void *user, size_t size);
+    void (*free)(void *user, void *ptr, size_t size);
+    void *user;
+} ash_allocator;
+
+/* Log levels passed to the logger. */
+enum { ASH_LOG_ERROR = 0, ASH_LOG_WARN = 1, ASH_LOG_INFO = 2 };
+typedef void (*ash_log_fn)(void *user, int level, const char *message);
+
+/* External force on a point (newtons), called for each mass on each of its sub-steps.
+   u, v: material coordinates in [0,1]; pos, vel: its state; t: time of the sub-step. */
+typedef void (*ash_force_fn)(void *user, double u, double v, const double pos[3],
+                             const double vel[3], double t, double force_out[3]);
+
+/* Prescribed path of a clamped point: its position at time t (seconds since create). */
+typedef void (*ash_path_fn)(void *user, double t, double pos_out[3]);
+
+/* Everything a sheet is made from. Get one from ash_desc_default() and change what you need:
+   every field is used as given (a zero is a zero, not "the default"). */
+typedef struct ash_desc {
+    int nx, ny;                 /* level-0 masses across u and v, each >= 2         (10, 10) */
+    double size_x, size_y;      /* side lengths, m                                 (1, 1)   */
+    double origin[3];           /* position of material point (0,0), m             (0,0,0)  */
+    double axis_u[3], axis_v[3];/* unit directions of u and v in space        ((1,0,0),(0,1,0)) */
+    double mass;                /* total mass of the level-0 sheet, kg             (0.1)    */
+    double stiffness;           /* level-0 spring constant k, N/m                  (100)    */
+    double damping;             /* level-0 dashpot c along each spring, N s/m      (0.2)    */
+    double gravity[3];          /* m/s^2                                        (0,0,-9.81) */
+    double time_step;           /* T, s                                            (1/60)   */
+    int substeps;               /* level-0 sub-steps per step; 0: the smallest count that
+                                   satisfies the stability bound                   (0)      */
+    double split_angle;         /* S, degrees                                      (25)     */
+    double split_angle_step;    /* dS, degrees added per level                     (15)     */
+    int max_level;              /* deepest level, 0..ASH_MAX_LEVEL                  (3)      */
+    int initial_room;           /* levels of room in the first grid                (2)      */
+    int start_level;            /* refine the whole sheet to this level at create   (0)      */
+    int adaptive;               /* 1: the split condition refines; 0: only explicit calls (1) */
+    ash_rule rule;              /*                                                 (PAPER)  */
+    ash_integrator integrator;  /*                                          (EXPLICIT_EULER) */
+    int check_stability;        /* 1: refuse a step above the explicit bound       (1)      */
+    double thickness;           /* collision radius of a point, m                  (0.005)  */
+    ash_force_fn force;         /* optional external force                          (NULL)   */
+    void *force_user;
+    ash_allocator allocator;    /* alloc NULL: ASH_MALLOC / ASH_FREE                        */
+    ash_log_fn log;             /* NULL: silent */
+    void *log_user;
+    double (*clock)(void *user);/* seconds, for the statistics; NULL: clock() */
+    void *clock_user;
+} ash_desc;
+
+#define ASH_MAX_LEVEL 10
+
+/* Statistics of the last step and totals since create: the rows of the paper's Table 1. */
+typedef struct ash_phase_times {
+    double collision, dynamics, backup, refinement, total; /* seconds */
+} ash_phase_times;
+
+typedef struct ash_stats {
+    ash_phase_times step, sum;      /* last step; since create */
+    int64_t steps;
+    int active_points;              /* after the last step */
+    int finest_level;
+    int room;                       /* levels of room in the grid */
+    int grid_nodes;                 /* nodes in the flattened grid (core, without padding) */
+    int64_t spring_evals, substeps, refinements, backups, regenerations;     /* last step */
+    int64_t spring_evals_sum, substeps_sum, refinements_sum, backups_sum;    /* totals */
+    int64_t collision_tests, contacts;                                       /* last step */
+    int64_t solver_analyses, solver_factorizations;                          /* totals */
+} ash_stats;
+
+/* Zero-copy read-only view of the active points. index[k] is the grid index of the k-th active
+   point (in increasing grid order); x[index[k]] etc. are its state. Invalidated by anything
+   that refines or steps the sheet. */
+typedef struct ash_view {
+    int count;
+    const int32_t *index;
+    const ash_real *x, *y, *z, *vx, *vy, *vz;
+    const uint8_t *level;
+    int stride, pad, room; /* grid index = (j + pad) * stride + (i + pad), i, j at full room */
+    int core_w, core_h;    /* nodes across the grid */
+} ash_view;
+
+/* A crack-free triangle mesh of the adaptive surface, in plain arrays an engine can upload. */
+typedef struct ash_mesh {
+    int vertex_count, triangle_count;
+    float *positions;   /* 3 per vertex */
+    float *normals;     /* 3 per vertex, unit, area-weighted over adjacent triangles */
+    float *uvs;         /* 2 per vertex, material coordinates */
+    uint8_t *levels;    /* level of each vertex: a mass's level, or its leaf cell's if virtual */
+    uint32_t *indices;  /* 3 per triangle, counter-clockwise seen from +axis_u x axis_v */
+} ash_mesh;
+
+/* An active spring in material coordinates, for drawing a refinement map. */
+typedef struct ash_spring {
+    float u0, v0, u1, v1;
+    uint8_t level;
+} ash_spring;
+
+/* ---- lifecycle ---- */
+
+typedef struct ash_sheet ash_sheet;
+
+/* The paper's example sheet: 10 x 10 masses over 1 m x 1 m, S = 25, dS = 15, 3 levels
+   (73 x 73 at most), explicit Euler, the paper's refinement rule, gravity along -z. */
+ASHDEF ash_desc ash_desc_default(void);
+
+/* Validates desc and creates a sheet lying flat from origin along axis_u and axis_v. On failure
+   *out is NULL and nothing is allocated. Errors: NULL, NOT_FINITE, RANGE, SIZE, NOMEM,
+   UNSTABLE (explicit integrator, check_stability on, time_step / substeps above the bound). */
+ASHDEF ash_result ash_create(const ash_desc *desc, ash_sheet **out);
+
+/* Frees the sheet and everything it owns. NULL is ignored. */
+ASHDEF void ash_destroy(ash_sheet *sheet);
+
+/* The message of the last failed call on this sheet ("" if none). */
+ASHDEF const char *ash_last_error(const ash_sheet *sheet);
+
+/* The fixed message of a result code. */
+ASHDEF const char *ash_result_string(ash_result r);
+
+/* ---- simulation ---- */
+
+/* Advances one step T (desc.time_step), refining where the split condition holds. On DIVERGED
+   or NOMEM the sheet is rolled back to its state before the call. */
+ASHDEF ash_result ash_step(ash_sheet *sheet);
+
+/* Clamps level-0 mass (i, j), 0 <= i < nx, 0 <= j < ny. With path NULL it stays where it is;
+   otherwise it follows path(user, t) and moves with the path's velocity. Clamping again
+   replaces the path. Errors: NULL (sheet), RANGE. */
+ASHDEF ash_result ash_clamp(ash_sheet *sheet, int i, int j, ash_path_fn path, void *user);
+
+/* Releases a clamp made by ash_clamp (RANGE if (i, j) is not clamped). */
+ASHDEF ash_result ash_unclamp(ash_sheet *sheet, int i, int j);
+
+/* Refines every mass in the material rectangle [u0,u1] x [v0,v1] (each in [0,1], u0 <= u1,
+   v0 <= v1) until every mass there is at `level` (<= max_level); the 8 new masses of each
+   refinement may reach just outside. This is how Figure 5's bands are made. */
+ASHDEF ash_result ash_refine_region(ash_sheet *sheet, double u0, double v0, double u1, double v1,
+                                    int level);
+
+/* Sets position and/or velocity (either may be NULL) of the k-th active point of ash_get_view.
+   For tests and for starting a sheet stretched or moving. Errors: RANGE, NOT_FINITE. */
+ASHDEF ash_result ash_set_point(ash_sheet *sheet, int k, const double pos[3], const double vel[3]);
+
+/* ---- queries ---- */
+
+/* Zero-copy view of the active points (see ash_view). */
+ASHDEF ash_view ash_get_view(const ash_sheet *sheet);
+
+/* Material coordinates (u, v) of the k-th point of a view. */
+ASHDEF void ash_view_uv(const ash_view *view, int k, double *u, double *v);
+
+/* Statistics of the last step and totals (Table 1 rows and counts). */
+ASHDEF ash_stats ash_get_stats(const ash_sheet *sheet);
+
+/* Simulated time since create, s. */
+ASHDEF double ash_time(const ash_sheet *sheet);
+
+/* The desc the sheet was made with, with substeps resolved. */
+ASHDEF ash_desc ash_get_desc(const ash_sheet *sheet);
+
+/* Position (and velocity, may be NULL) of the adaptive surface at material (u, v): bilinear on
+   the leaf cell that holds it, whose corners are masses or virtual points. RANGE outside [0,1]. */
+ASHDEF ash_result ash_sample(const ash_sheet *sheet, double u, double v, double pos[3],
+                             double vel[3]);
+
+/* Total mass of the active masses (kg), linear momentum (kg m/s) and energies (J): kinetic,
+   gravitational (relative to z = 0 along gravity) and elastic (each spring felt by a mass
+   counts half for that mass, so a spring between two masses counts once). */
+ASHDEF double ash_total_mass(const ash_sheet *sheet);
+ASHDEF void ash_momentum(const ash_sheet *sheet, double p[3]);
+ASHDEF void ash_energy(const ash_sheet *sheet, double *kinetic, double *gravity, double *elastic);
+
+/* Largest crease (opposite-spring deviation) angle at any active mass, degrees. */
+ASHDEF double ash_max_crease_angle(const ash_sheet *sheet);
+
+/* 64-bit FNV-1a hash of everything that defines the sheet's state (active points, levels, state
+   bits, clamps, time); it does not depend on the grid's room. Two equal hashes mean equal
+   states for all practical purposes. */
+ASHDEF uint64_t ash_state_hash(const ash_sheet *sheet);
+
+/* ---- output ---- */
+
+/* Builds the crack-free mesh of the current surface. Leaf cells of the quadtree become two
+   triangles, or a fan around their centre when a finer neighbour adds points on their edges, so
+   no vertex lies on another triangle's edge. Free with ash_mesh_free. */
+ASHDEF ash_result ash_get_mesh(const ash_sheet *sheet, ash_mesh *out);
+ASHDEF void ash_mesh_free(const ash_sheet *sheet, ash_mesh *mesh);
+
+/* The refinement map: the level of each cell of the parameter domain at the grid's full room,
+   w = (nx-1) 2^room by h = (ny-1) 2^room, row-major with v rows. With out NULL only w and h
+   are returned. RANGE if cap < w * h. */
+ASHDEF ash_result ash_get_cell_levels(const ash_sheet *sheet, uint8_t *out, size_t cap, int *w,
+                                      int *h);
+
+/* The springs the active masses feel, in material coordinates, for drawing. Returns the count;
+   writes at most cap (out may be NULL to count). */
+ASHDEF size_t ash_get_springs(const ash_sheet *sheet, ash_spring *out, size_t cap);
+
+/* The explicit stability bound for the sheet's desc: the largest level-0 sub-step dt for which
+   every level satisfies the (sufficient, Gershgorin) Euler bound, s. 0 if none exists (explicit
+   Euler with no damping). */
+ASHDEF double ash_stable_substep(const ash_desc *desc);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* ADAPTIVE_SHEET_H */
+
+/* ======================================================================================== */
+#ifdef ADAPTIVE_SHEET_IMPLEMENTATION
+#ifndef ASH__IMPLEMENTED
+#define ASH__IMPLEMENTED
+
+#include <math.h>
+#include <string.h>
+#include <stdio.h>
+#include <stdarg.h>
+#include <time.h>
+
+#if defined(ASH_MALLOC) != defined(ASH_FREE)
+#error "define both ASH_MALLOC and ASH_FREE, or neither"
+#endif
+#ifndef ASH_MALLOC
+#include <stdlib.h>
+#define ASH_MALLOC(size) malloc(size)
+#define ASH_FREE(ptr) free(ptr)
+#endif
+#ifndef ASH_ASSERT
+#include <assert.h>
+#define ASH_ASSERT(x) assert(x)
+#endif
+#ifndef ASH_ACCUM
+#define ASH_ACCUM 0
+#endif
+
+/* >>util ------------------------------------------------------------------------------- */
+
+/* Force accumulation. Forces on a node are gathered into a local accumulator (DEPENDENCIES:
+   a long double local is cheap, long double arrays are not); the paper stored every attribute
+   in increased precision because the refined sheet sums more terms. */
+#if ASH_ACCUM == 0
+typedef long double ash__acc;
+#define ASH__ACC_ZERO(a) ((a) = 0.0L)
+#define ASH__ACC_ADD(a, x) ((a) += (long double)(x))
+#define ASH__ACC_GET(a) ((double)(a))
+#elif ASH_ACCUM == 1
+typedef double ash__acc;
+#define ASH__ACC_ZERO(a) ((a) = 0.0)
+#define ASH__ACC_ADD(a, x) ((a) += (double)(x))
+#define ASH__ACC_GET(a) (a)
+#elif ASH_ACCUM == 2
+typedef float ash__acc;
+#define ASH__ACC_ZERO(a) ((a) = 0.0f)
+#define ASH__ACC_ADD(a, x) ((a) += (float)(x))
+#define ASH__ACC_GET(a) ((double)(a))
+#elif ASH_ACCUM == 3
+typedef struct { double s, c; } ash__acc;
+#define ASH__ACC_ZERO(a) ((a).s = 0.0, (a).c = 0.0)
+#define ASH__ACC_ADD(a, x) ash__neumaier(&(a), (double)(x))
+#define ASH__ACC_GET(a) ((a).s + (a).c)
+static void ash__neumaier(ash__acc *a, double x)
+{
+    double t = a->s + x;
+    if (fabs(a->s) >= fabs(x)) a->c += (a->s - t) + x;
+    else a->c += (x - t) + a->s;
+    a->s = t;
+}
+#else
+#error "ASH_ACCUM must be 0 (long double), 1 (double), 2 (float) or 3 (compensated double)"
+#endif
+
+#define ASH__INACTIVE 0xFFu
+#define ASH__OUTSIDE 0xFEu
+#define ASH__FLAG_CLAMPED 1u
+#define ASH__PI 3.14159265358979323846
+
+enum { ASH__DIRS = 8 };
+/* Lattice directions; opposite pairs are (0,1) (2,3) (4,5) (6,7). */
+static const int ash__dx[ASH__DIRS] = {1, -1, 0, 0, 1, -1, 1, -1};
+static const int ash__dy[ASH__DIRS] = {0, 0, 1, -1, 1, -1, -1, 1};
+
+static int ash__finite(double x) { return x == x && x - x == 0.0; }
+static int ash__finite3(const double *v)
+{
+    return ash__finite(v[0]) && ash__finite(v[1]) && ash__finite(v[2]);
+}
+static int ash__ctz(int x, int cap)
+{
+    int n = 0;
+    if (x == 0) return cap;
+    while (!(x & 1) && n < cap) { x >>= 1; n++; }
+    return n;
+}
+
+/* One buffer of state: positions, velocities and, for explicit Euler, the velocity change a mass
+   takes at the end of its current period (pending). */
+typedef struct ash__buf {
+    ash_real *x, *y, *z, *vx, *vy, *vz, *px, *py, *pz;
+} ash__buf;
+
+typedef struct ash__clamp {
+    int i0, j0;
+    ash_path_fn path;
+    void *user;
+    double anchor[3];
+} ash__clamp;
+
+typedef struct ash__undo {
+    int32_t i, j;
+    uint8_t room, old_level;
+} ash__undo;
+
+/* The flattened grid: everything whose size depends on the room. */
+typedef struct ash__grid {
+    int room, core_w, core_h, pad, stride, rows;
+    size_t nodes;            /* stride * rows, including the padding */
+    size_t core_nodes;       /* core_w * core_h */
+    uint8_t *level, *flags, *mark;
+    ash_real *mass, *inv_mass, *mass_old;
+    ash__buf buf[2];
+    int32_t *t_key, *t_left, *t_right, *t_stack; /* treap of active points */
+    int32_t t_root, t_free, t_count, t_high; /* t_free: -1 or head of the free chain */
+    int32_t *active, *by_level, *work, *work2;
+    ash__undo *undo;
+    size_t undo_cap;
+    void *block;             /* one allocation holds every array above */
+    size_t block_size;
+} ash__grid;
+
+struct ash_sheet {
+    ash_desc desc;
+    ash_allocator al;
+    double hx, hy, particle_mass, density;
+    double k[ASH_MAX_LEVEL + 1], c[ASH_MAX_LEVEL + 1], cos_tol[ASH_MAX_LEVEL + 1];
+    double rest[ASH_MAX_LEVEL + 1][ASH__DIRS];
+    int32_t off[ASH_MAX_LEVEL + 1][ASH__DIRS];
+    ash__grid g;
+    int cur;                 /* g.buf[cur] holds the current state */
+    int finest;
+    int level_start[ASH_MAX_LEVEL + 2];
+    size_t undo_n;
+    /* snapshot of the active points at the start of a mutating call, for rollback */
+    int32_t *snap_ij;
+    ash_real *snap_state;
+    size_t snap_cap, snap_n;
+    int snap_room, snap_finest;
+    double snap_time;
+    ash__clamp *clamps;
+    int nclamps, clamp_cap;
+    double time;
+    ash_stats stats;
+    char err[256];
+};
+
+static void *ash__alloc(const ash_allocator *al, size_t size)
+{
+    return al->alloc(al->user, size);
+}
+static void ash__free(const ash_allocator *al, void *p, size_t size)
+{
+    if (p) al->free(al->user, p, size);
+}
+static void *ash__default_alloc(void *user, size_t size) { (void)user; return ASH_MALLOC(size); }
+static void ash__default_free(void *user, void *p, size_t size)
+{
+    (void)user; (void)size; ASH_FREE(p);
+}
+static double ash__default_clock(void *user)
+{
+    (void)user;
+    return (double)clock() / (double)CLOCKS_PER_SEC;
+}
+
+/* Records the message of a failure on the sheet (and logs it); returns r for tail calls. */
+static ash_result ash__fail(ash_sheet *s, ash_result r, const char *fmt, ...)
+{
+    if (s) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(s->err, sizeof s->err, fmt, ap);
+        va_end(ap);
+        if (s->desc.log) s->desc.log(s->desc.log_user, ASH_LOG_ERROR, s->err);
+    }
+    return r;
+}
+
+ASHDEF const char *ash_result_string(ash_result r)
+{
+    static const char *const msgs[] = {
+#define ASH__MSG(name, msg) msg,
+        ASH__RESULTS(ASH__MSG)
+#undef ASH__MSG
+    };
+    if ((int)r < 0 || (int)r >= (int)ASH_RESULT_COUNT) return "unknown result";
+    return msgs[r];
+}
+
+ASHDEF const char *ash_last_error(const ash_sheet *s) { return s ? s->err : "sheet is NULL"; }
+
+/* >>grid ------------------------------------------------------------------------------- */
+
+static size_t ash__idx(const ash__grid *g, int i, int j)
+{
+    return (size_t)(j + g->pad) * (size_t)g->stride + (size_t)(i + g->pad);
+}
+static void ash__ij(const ash__grid *g, size_t idx, int *i, int *j)
+{
+    *i = (int)(idx % (size_t)g->stride) - g->pad;
+    *j = (int)(idx / (size_t)g->stride) - g->pad;
+}
+static int ash__active(const ash__grid *g, size_t idx) { return g->level[idx] <= ASH_MAX_LEVEL; }
+
+/* Grid geometry at a room, with overflow checks: NULL-free arithmetic only. */
+static ash_result ash__grid_geometry(int nx, int ny, int room, ash__grid *g)
+{
+    double w = (double)(nx - 1) * (double)(1 << room) + 1.0;
+    double h = (double)(ny - 1) * (double)(1 << room) + 1.0;
+    double pad = (double)(1 << room);
+    double nodes = (w + 2.0 * pad) * (h + 2.0 * pad);
+    /* 2^31 keeps int32 indices; the byte count is checked by the caller */
+    if (nodes >= 2147483647.0) return ASH_ERR_SIZE;
+    g->room = room;
+    g->core_w = (int)w;
+    g->core_h = (int)h;
+    g->pad = 1 << room;
+    g->stride = g->core_w + 2 * g->pad;
+    g->rows = g->core_h + 2 * g->pad;
+    g->nodes = (size_t)g->stride * (size_t)g->rows;
+    g->core_nodes = (size_t)g->core_w * (size_t)g->core_h;
+    return ASH_OK;
+}
+
+/* Carves every room-sized array out of one block, so a grid is allocated (and can fail) in one
+   place. explicit_pending: allocate the pending arrays only for explicit Euler. */
+static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int explicit_pending)
+{
+    size_t n = g->nodes, c = g->core_nodes, off = 0, nbuf = explicit_pending ? 9u : 6u;
+    size_t reals = sizeof(ash_real) * n, ints = sizeof(int32_t) * c;
+    size_t sizes[32], count = 0, k;
+    unsigned char *base;
+    double total_d = (double)n * (3.0 + 3.0 * sizeof(ash_real) + 2.0 * nbuf * sizeof(ash_real)) +
+                     (double)c * (8.0 * sizeof(int32_t) + sizeof(ash__undo)) + 64.0 * 32;
+    if (total_d > (double)((size_t)-1) / 2) return ASH_ERR_SIZE;
+    sizes[count++] = n;                 /* level */
+    sizes[count++] = n;                 /* flags */
+    sizes[count++] = n;                 /* mark */
+    sizes[count++] = reals;             /* mass */
+    sizes[count++] = reals;             /* inv_mass */
+    sizes[count++] = reals;             /* mass_old */
+    for (k = 0; k < 2 * nbuf; k++) sizes[count++] = reals;
+    for (k = 0; k < 8; k++) sizes[count++] = ints; /* treap x4, active, by_level, work x2 */
+    sizes[count++] = sizeof(ash__undo) * c;
+    g->block_size = 0;
+    for (k = 0; k < count; k++) g->block_size += (sizes[k] + 63u) & ~(size_t)63u;
+    g->block = ash__alloc(al, g->block_size);
+    if (!g->block) return ASH_ERR_NOMEM;
+    base = (unsigned char *)g->block;
+#define ASH__CARVE(dst, type) (dst = (type *)(void *)(base + off), off += (sizes[k++] + 63u) & ~(size_t)63u)
+    k = 0;
+    ASH__CARVE(g->level, uint8_t);
+    ASH__CARVE(g->flags, uint8_t);
+    ASH__CARVE(g->mark, uint8_t);
+    ASH__CARVE(g->mass, ash_real);
+    ASH__CARVE(g->inv_mass, ash_real);
+    ASH__CARVE(g->mass_old, ash_real);
+    {
+        int b;
+        for (b = 0; b < 2; b++) {
+            ash__buf *u = &g->buf[b];
+            ASH__CARVE(u->x, ash_real); ASH__CARVE(u->y, ash_real); ASH__CARVE(u->z, ash_real);
+            ASH__CARVE(u->vx, ash_real); ASH__CARVE(u->vy, ash_real); ASH__CARVE(u->vz, ash_real);
+            if (explicit_pending) {
+                ASH__CARVE(u->px, ash_real); ASH__CARVE(u->py, ash_real); ASH__CARVE(u->pz, ash_real);
+            } else {
+                u->px = u->py = u->pz = NULL;
+            }
+        }
+    }
+    ASH__CARVE(g->t_key, int32_t);
+    ASH__CARVE(g->t_left, int32_t);
+    ASH__CARVE(g->t_right, int32_t);
+    ASH__CARVE(g->t_stack, int32_t);
+    ASH__CARVE(g->active, int32_t);
+    ASH__CARVE(g->by_level, int32_t);
+    ASH__CARVE(g->work, int32_t);
+    ASH__CARVE(g->work2, int32_t);
+    ASH__CARVE(g->undo, ash__undo);
+#undef ASH__CARVE
+    g->undo_cap = c;
+    memset(g->level, ASH__OUTSIDE, n);
+    memset(g->flags, 0, n);
+    memset(g->mark, 0, n);
+    {
+        int i, j;
+        for (j = 0; j < g->core_h; j++)
+            for (i = 0; i < g->core_w; i++) g->level[ash__idx(g, i, j)] = ASH__INACTIVE;
+    }
+    {
+        int b;
+        for (b = 0; b < 2; b++) {
+            ash__buf *u = &g->buf[b];
+            memset(u->x, 0, reals); memset(u->y, 0, reals); memset(u->z, 0, reals);
+            memset(u->vx, 0, reals); memset(u->vy, 0, reals); memset(u->vz, 0, reals);
+            if (u->px) { memset(u->px, 0, reals); memset(u->py, 0, reals); memset(u->pz, 0, reals); }
+        }
+    }
+    memset(g->mass, 0, reals);
+    memset(g->inv_mass, 0, reals);
+    g->t_root = -1;
+    g->t_free = -1;
+    g->t_count = 0;
+    g->t_high = 0;
+    return ASH_OK;
+}
+
+static void ash__grid_free(const ash_allocator *al, ash__grid *g)
+{
+    ash__free(al, g->block, g->block_size);
+    g->block = NULL;
+}
+
+/* >>tree ------------------------------------------------------------------------------- */
+
+/* A treap keyed by grid index: a binary search tree whose shape is fixed by a hash of each key
+   (deterministic, no random state), so it stays balanced in expectation for any insertion
+   order. Nodes live in arrays sized to the grid: inserting never allocates. */
+static uint32_t ash__prio(int32_t key)
+{
+    uint32_t x = (uint32_t)key * 2654435761u;
+    x ^= x >> 16; x *= 0x45d9f3bu; x ^= x >> 16;
+    return x;
+}
+
+static int32_t ash__tree_rotate_right(ash__grid *g, int32_t n)
+{
+    int32_t l = g->t_left[n];
+    g->t_left[n] = g->t_right[l];
+    g->t_right[l] = n;
+    return l;
+}
+static int32_t ash__tree_rotate_left(ash__grid *g, int32_t n)
+{
+    int32_t r = g->t_right[n];
+    g->t_right[n] = g->t_left[r];
+    g->t_left[r] = n;
+    return r;
+}
+
+static int32_t ash__tree_new_node(ash__grid *g, int32_t key)
+{
+    int32_t n;
+    /* removed nodes are chained through t_left and reused first */
+    if (g->t_free >= 0) { n = g->t_free; g->t_free = g->t_left[n]; }
+    else n = g->t_high++;
+    g->t_key[n] = key;
+    g->t_left[n] = g->t_right[n] = -1;
+    return n;
+}
+
+static int32_t ash__tree_insert_at(ash__grid *g, int32_t n, int32_t key, int *added)
+{
+    if (n < 0) { *added = 1; return ash__tree_new_node(g, key); }
+    if (key == g->t_key[n]) return n;
+    if (key < g->t_key[n]) {
+        g->t_left[n] = ash__tree_insert_at(g, g->t_left[n], key, added);
+        if (ash__prio(g->t_key[g->t_left[n]]) > ash__prio(g->t_key[n])) n = ash__tree_rotate_right(g, n);
+    } else {
+        g->t_right[n] = ash__tree_insert_at(g, g->t_right[n], key, added);
+        if (ash__prio(g->t_key[g->t_right[n]]) > ash__prio(g->t_key[n])) n = ash__tree_rotate_left(g, n);
+    }
+    return n;
+}
+
+/* Inserts key; returns 1 if it was added, 0 if already present. */
+static int ash__tree_insert(ash__grid *g, int32_t key)
+{
+    int added = 0;
+    ASH_ASSERT((size_t)g->t_count < g->core_nodes || g->t_free >= 0 || (size_t)g->t_high < g->core_nodes);
+    g->t_root = ash__tree_insert_at(g, g->t_root, key, &added);
+    if (added) {
+        g->t_count++;
+    }
+    return added;
+}
+
+static int32_t ash__tree_remove_at(ash__grid *g, int32_t n, int32_t key, int *removed)
+{
+    if (n < 0) return n;
+    if (key < g->t_key[n]) g->t_left[n] = ash__tree_remove_at(g, g->t_left[n], key, removed);
+    else if (key > g->t_key[n]) g->t_right[n] = ash__tree_remove_at(g, g->t_right[n], key, removed);
+    else {
+        int32_t l = g->t_left[n], r = g->t_right[n];
+        if (l < 0 || r < 0) {
+            int32_t child = l < 0 ? r : l;
+            g->t_left[n] = g->t_free; /* chain into the free list */
+            g->t_free = n;
+            *removed = 1;
+            return child;
+        }
+        /* rotate the higher-priority child up, then remove from below */
+        if (ash__prio(g->t_key[l]) > ash__prio(g->t_key[r])) {
+            n = ash__tree_rotate_right(g, n);
+            g->t_right[n] = ash__tree_remove_at(g, g->t_right[n], key, removed);
+        } else {
+            n = ash__tree_rotate_left(g, n);
+            g->t_left[n] = ash__tree_remove_at(g, g->t_left[n], key, removed);
+        }
+    }
+    return n;
+}
+
+/* Removes key; returns 1 if it was present. */
+static int ash__tree_remove(ash__grid *g, int32_t key)
+{
+    int removed = 0;
+    g->t_root = ash__tree_remove_at(g, g->t_root, key, &removed);
+    if (removed) g->t_count--;
+    return removed;
+}
+
+/* In-order walk into out (ascending keys); returns the count. The explicit stack is as large
+   as the tree, so no depth can overflow it. */
+static int ash__tree_inorder(const ash__grid *g, int32_t *out)
+{
+    int32_t n = g->t_root;
+    int sp = 0, count = 0;
+    while (n >= 0 || sp > 0) {
+        while (n >= 0) { g->t_stack[sp++] = n; n = g->t_left[n]; }
+        n = g->t_stack[--sp];
+        out[count++] = g->t_key[n];
+        n = g->t_right[n];
+    }
+    return count;
+}
+
+
+/* >>levels ----------------------------------------------------------------------------- */
+
+static int ash__is_explicit(const ash_sheet *s) { return s->desc.integrator == ASH_EXPLICIT_EULER; }
+
+/* Per-level spring constants, rest lengths and split tolerances (see THE MODEL). */
+static void ash__setup_levels(ash_sheet *s)
+{
+    int l, d;
+    double diag = sqrt(s->hx * s->hx + s->hy * s->hy);
+    for (l = 0; l <= ASH_MAX_LEVEL; l++) {
+        double f = ldexp(1.0, -l), tol;
+        if (s->desc.rule == ASH_RULE_PAPER) {
+            s->k[l] = s->desc.stiffness * ldexp(1.0, l);
+            s->c[l] = s->desc.damping * ldexp(1.0, l);
+        } else {
+            s->k[l] = s->desc.stiffness;
+            s->c[l] = s->desc.damping * f;
+        }
+        for (d = 0; d < ASH__DIRS; d++) {
+            if (ash__dx[d] && ash__dy[d]) s->rest[l][d] = diag * f;
+            else s->rest[l][d] = (ash__dx[d] ? s->hx : s->hy) * f;
+        }
+        tol = s->desc.split_angle + l * s->desc.split_angle_step;
+        s->cos_tol[l] = tol >= 180.0 ? -2.0 : cos(tol * ASH__PI / 180.0);
+    }
+}
+
+/* Index offsets of each level's 8 lattice neighbours at the grid's current room. */
+static void ash__setup_offsets(ash_sheet *s)
+{
+    int l, d;
+    for (l = 0; l <= ASH_MAX_LEVEL; l++)
+        for (d = 0; d < ASH__DIRS; d++) {
+            int sp = l <= s->g.room ? 1 << (s->g.room - l) : 0;
+            s->off[l][d] = (ash__dy[d] * s->g.stride + ash__dx[d]) * sp;
+        }
+}
+
+/* Length of a level-l sub-step and of the finest tick (level max_level). */
+static double ash__dt_level(const ash_sheet *s, int l)
+{
+    return s->desc.time_step / ((double)s->desc.substeps * ldexp(1.0, l));
+}
+
+/* The coarsest level due at tick tau: level l moves with forces every 2^(max-l) ticks. */
+static int ash__lmin(const ash_sheet *s, int64_t tau)
+{
+    int L = s->desc.max_level, n = 0;
+    if (tau == 0) return 0;
+    while (n < L && !(tau & 1)) { tau >>= 1; n++; }
+    return L - n;
+}
+
+/* Rebuilds the in-order list of active points and the per-level buckets from the treap. */
+static void ash__rebuild_lists(ash_sheet *s)
+{
+    ash__grid *g = &s->g;
+    int n = ash__tree_inorder(g, g->active), k, l, counts[ASH_MAX_LEVEL + 2];
+    memset(counts, 0, sizeof counts);
+    for (k = 0; k < n; k++) counts[g->level[g->active[k]]]++;
+    s->level_start[0] = 0;
+    s->finest = 0;
+    for (l = 0; l <= ASH_MAX_LEVEL; l++) {
+        s->level_start[l + 1] = s->level_start[l] + counts[l];
+        if (counts[l]) s->finest = l;
+    }
+    memset(counts, 0, sizeof counts);
+    for (k = 0; k < n; k++) {
+        int lv = g->level[g->active[k]];
+        g->by_level[s->level_start[lv] + counts[lv]++] = g->active[k];
+    }
+}
+
+/* >>interpolate ------------------------------------------------------------------------ */
+
+/* State (x, y, z, vx, vy, vz) of lattice point (i, j): the mass itself if active, otherwise
+   the virtual point interpolated from the level below (edge midpoint from 2 ends, cell centre
+   from 4 corners), recursively. Level-0 points are always active, so this ends. */
+static void ash__state_at(const ash_sheet *s, const ash__buf *b, int i, int j, double out[6])
+{
+    const ash__grid *g = &s->g;
+    size_t idx = ash__idx(g, i, j);
+    int t, sp, oi, oj, n, k;
+    double acc[6] = {0, 0, 0, 0, 0, 0}, w;
+    int pi[4], pj[4];
+    if (ash__active(g, idx)) {
+        out[0] = b->x[idx]; out[1] = b->y[idx]; out[2] = b->z[idx];
+        out[3] = b->vx[idx]; out[4] = b->vy[idx]; out[5] = b->vz[idx];
+        return;
+    }
+    t = ash__ctz(i, g->room);
+    k = ash__ctz(j, g->room);
+    if (k < t) t = k;
+    ASH_ASSERT(t < g->room);
+    sp = 1 << t;
+    oi = (i >> t) & 1;
+    oj = (j >> t) & 1;
+    if (oi && oj) {
+        pi[0] = i - sp; pj[0] = j - sp; pi[1] = i + sp; pj[1] = j - sp;
+        pi[2] = i + sp; pj[2] = j + sp; pi[3] = i - sp; pj[3] = j + sp;
+        n = 4;
+    } else if (oi) {
+        pi[0] = i - sp; pj[0] = j; pi[1] = i + sp; pj[1] = j; n = 2;
+    } else {
+        pi[0] = i; pj[0] = j - sp; pi[1] = i; pj[1] = j + sp; n = 2;
+    }
+    w = 1.0 / n;
+    for (k = 0; k < n; k++) {
+        double p[6];
+        int m;
+        ash__state_at(s, b, pi[k], pj[k], p);
+        for (m = 0; m < 6; m++) acc[m] += p[m];
+    }
+    for (k = 0; k < 6; k++) out[k] = acc[k] * w;
+}
+
+/* State of the lattice neighbour of idx in direction d at level lev; 0 if outside the sheet. */
+static int ash__neighbour(const ash_sheet *s, const ash__buf *b, size_t idx, int lev, int d,
+                          double out[6])
+{
+    const ash__grid *g = &s->g;
+    size_t q = (size_t)((ptrdiff_t)idx + s->off[lev][d]);
+    uint8_t lq = g->level[q];
+    if (lq == ASH__OUTSIDE) return 0;
+    if (lq != ASH__INACTIVE) {
+        out[0] = b->x[q]; out[1] = b->y[q]; out[2] = b->z[q];
+        out[3] = b->vx[q]; out[4] = b->vy[q]; out[5] = b->vz[q];
+    } else {
+        int i, j;
+        ash__ij(g, q, &i, &j);
+        ash__state_at(s, b, i, j, out);
+    }
+    return 1;
+}
+
+/* >>forces ----------------------------------------------------------------------------- */
+
+/* Acceleration of the mass at idx (level lev) from the state in b at time t: its level's 8
+   springs, gravity and the external force. Springs whose ends coincide have no direction and
+   are skipped (they exert no force until the ends separate). Returns the springs evaluated. */
+static int ash__accel(const ash_sheet *s, const ash__buf *b, size_t idx, int lev, double t,
+                      double a[3])
+{
+    const ash__grid *g = &s->g;
+    double px = b->x[idx], py = b->y[idx], pz = b->z[idx];
+    double pvx = b->vx[idx], pvy = b->vy[idx], pvz = b->vz[idx];
+    double k = s->k[lev], c = s->c[lev], m = g->mass[idx], im = g->inv_mass[idx];
+    ash__acc fx, fy, fz;
+    int d, n = 0;
+    ASH__ACC_ZERO(fx); ASH__ACC_ZERO(fy); ASH__ACC_ZERO(fz);
+    for (d = 0; d < ASH__DIRS; d++) {
+        double q[6], dx, dy, dz, len2, len, inv, ext, rate, f;
+        if (!ash__neighbour(s, b, idx, lev, d, q)) continue;
+        dx = q[0] - px; dy = q[1] - py; dz = q[2] - pz;
+        len2 = dx * dx + dy * dy + dz * dz;
+        if (!(len2 > 0.0)) continue;
+        len = sqrt(len2);
+        inv = 1.0 / len;
+        dx *= inv; dy *= inv; dz *= inv;
+        ext = len - s->rest[lev][d];
+        rate = (q[3] - pvx) * dx + (q[4] - pvy) * dy + (q[5] - pvz) * dz;
+        f = k * ext + c * rate;
+        ASH__ACC_ADD(fx, f * dx); ASH__ACC_ADD(fy, f * dy); ASH__ACC_ADD(fz, f * dz);
+        n++;
+    }
+    ASH__ACC_ADD(fx, m * s->desc.gravity[0]);
+    ASH__ACC_ADD(fy, m * s->desc.gravity[1]);
+    ASH__ACC_ADD(fz, m * s->desc.gravity[2]);
+    if (s->desc.force) {
+        double pos[3], vel[3], fe[3] = {0, 0, 0}, u, v;
+        int i, j;
+        ash__ij(g, idx, &i, &j);
+        u = (double)i / (double)(g->core_w - 1);
+        v = (double)j / (double)(g->core_h - 1);
+        pos[0] = px; pos[1] = py; pos[2] = pz; vel[0] = pvx; vel[1] = pvy; vel[2] = pvz;
+        s->desc.force(s->desc.force_user, u, v, pos, vel, t, fe);
+        ASH__ACC_ADD(fx, fe[0]); ASH__ACC_ADD(fy, fe[1]); ASH__ACC_ADD(fz, fe[2]);
+    }
+    a[0] = ASH__ACC_GET(fx) * im;
+    a[1] = ASH__ACC_GET(fy) * im;
+    a[2] = ASH__ACC_GET(fz) * im;
+    return n;
+}
+
+/* >>integrate -------------------------------------------------------------------------- */
+
+/* Moves the masses of list[0..n) one sub-step (tau -> tau + h ticks, dtf seconds) from the
+   current buffer into the other. A mass at level l is due (feels forces) when tau is a multiple
+   of its period 2^(max-l); between due times it moves at its last velocity (Section 4.1). */
+static void ash__advance(ash_sheet *s, const int32_t *list, int n, int lmin, int64_t tau,
+                         int64_t h, double t, double dtf)
+{
+    ash__grid *g = &s->g;
+    const ash__buf *a = &g->buf[s->cur];
+    ash__buf *b = &g->buf[s->cur ^ 1];
+    int L = s->desc.max_level, expl = ash__is_explicit(s), k;
+    int64_t evals = 0;
+    for (k = 0; k < n; k++) {
+        size_t i = (size_t)list[k];
+        int lev = g->level[i];
+        double acc[3] = {0, 0, 0}, vx = a->vx[i], vy = a->vy[i], vz = a->vz[i];
+        int due = lev >= lmin;
+        int ends = ((tau + h) & (((int64_t)1 << (L - lev)) - 1)) == 0;
+        if (g->flags[i] & ASH__FLAG_CLAMPED) continue;
+        if (due) {
+            double dtl = ash__dt_level(s, lev);
+            evals += ash__accel(s, a, i, lev, t, acc);
+            acc[0] *= dtl; acc[1] *= dtl; acc[2] *= dtl;
+        }
+        if (expl) {
+            double px = due ? acc[0] : a->px[i], py = due ? acc[1] : a->py[i],
+                   pz = due ? acc[2] : a->pz[i];
+            b->x[i] = a->x[i] + vx * dtf;
+            b->y[i] = a->y[i] + vy * dtf;
+            b->z[i] = a->z[i] + vz * dtf;
+            if (ends) {
+                b->vx[i] = vx + px; b->vy[i] = vy + py; b->vz[i] = vz + pz;
+                b->px[i] = b->py[i] = b->pz[i] = 0;
+            } else {
+                b->vx[i] = vx; b->vy[i] = vy; b->vz[i] = vz;
+                b->px[i] = px; b->py[i] = py; b->pz[i] = pz;
+            }
+        } else {
+            vx += acc[0]; vy += acc[1]; vz += acc[2];
+            b->vx[i] = vx; b->vy[i] = vy; b->vz[i] = vz;
+            b->x[i] = a->x[i] + vx * dtf;
+            b->y[i] = a->y[i] + vy * dtf;
+            b->z[i] = a->z[i] + vz * dtf;
+        }
+    }
+    s->stats.spring_evals += evals;
+}
+
+/* Clamped masses take their path's position at the end of the sub-step and the velocity that
+   gets them there. */
+static void ash__advance_clamps(ash_sheet *s, double t, double dtf)
+{
+    ash__grid *g = &s->g;
+    const ash__buf *a = &g->buf[s->cur];
+    ash__buf *b = &g->buf[s->cur ^ 1];
+    int c;
+    for (c = 0; c < s->nclamps; c++) {
+        const ash__clamp *cl = &s->clamps[c];
+        size_t i = ash__idx(g, cl->i0 << g->room, cl->j0 << g->room);
+        double p[3];
+        if (cl->path) cl->path(cl->user, t + dtf, p);
+        else { p[0] = cl->anchor[0]; p[1] = cl->anchor[1]; p[2] = cl->anchor[2]; }
+        b->x[i] = p[0]; b->y[i] = p[1]; b->z[i] = p[2];
+        b->vx[i] = (p[0] - a->x[i]) / dtf;
+        b->vy[i] = (p[1] - a->y[i]) / dtf;
+        b->vz[i] = (p[2] - a->z[i]) / dtf;
+        if (b->px) b->px[i] = b->py[i] = b->pz[i] = 0;
+    }
+}
+
+/* >>refine ----------------------------------------------------------------------------- */
+
+/* Split condition (Section 3.1): does any pair of opposite springs at idx deviate from a
+   straight line by more than the level's tolerance? cos(deviation) = -a.b / (|a||b|), compared
+   without acos. Pairs with an end outside the sheet are skipped. */
+static int ash__creased(const ash_sheet *s, const ash__buf *b, size_t idx, int lev)
+{
+    double ct = s->cos_tol[lev];
+    int d;
+    if (ct < -1.0) return 0;
+    for (d = 0; d < ASH__DIRS; d += 2) {
+        double q0[6], q1[6], ax, ay, az, bx, by, bz, dot, nn;
+        if (!ash__neighbour(s, b, idx, lev, d, q0) || !ash__neighbour(s, b, idx, lev, d + 1, q1))
+            continue;
+        ax = q0[0] - b->x[idx]; ay = q0[1] - b->y[idx]; az = q0[2] - b->z[idx];
+        bx = q1[0] - b->x[idx]; by = q1[1] - b->y[idx]; bz = q1[2] - b->z[idx];
+        dot = -(ax * bx + ay * by + az * bz);
+        nn = sqrt((ax * ax + ay * ay + az * az) * (bx * bx + by * by + bz * bz));
+        if (dot < ct * nn) return 1;
+    }
+    return 0;
+}
+
+/* Deviation angle (degrees) of the most creased pair at idx. */
+static double ash__crease_angle(const ash_sheet *s, const ash__buf *b, size_t idx, int lev)
+{
+    double worst = 0.0;
+    int d;
+    for (d = 0; d < ASH__DIRS; d += 2) {
+        double q0[6], q1[6], a[3], c[3], cr[3], dot, ang;
+        int m;
+        if (!ash__neighbour(s, b, idx, lev, d, q0) || !ash__neighbour(s, b, idx, lev, d + 1, q1))
+            continue;
+        a[0] = q0[0] - b->x[idx]; a[1] = q0[1] - b->y[idx]; a[2] = q0[2] - b->z[idx];
+        c[0] = q1[0] - b->x[idx]; c[1] = q1[1] - b->y[idx]; c[2] = q1[2] - b->z[idx];
+        cr[0] = a[1] * c[2] - a[2] * c[1];
+        cr[1] = a[2] * c[0] - a[0] * c[2];
+        cr[2] = a[0] * c[1] - a[1] * c[0];
+        dot = 0;
+        for (m = 0; m < 3; m++) dot -= a[m] * c[m];
+        ang = atan2(sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]), dot) * 180.0 / ASH__PI;
+        if (ang > worst) worst = ang;
+    }
+    return worst;
+}
+
+static void ash__log_undo(ash_sheet *s, int i, int j, uint8_t old_level)
+{
+    ash__undo *u;
+    ASH_ASSERT(s->undo_n < s->g.undo_cap);
+    u = &s->g.undo[s->undo_n++];
+    u->i = i; u->j = j; u->room = (uint8_t)s->g.room; u->old_level = old_level;
+}
+
+/* Points where a refinement's cost is recorded for the caller's re-run set. */
+typedef struct ash__batch {
+    int ncand, nrerun; /* candidates live in g.work, the re-run set in g.work2 */
+} ash__batch;
+
+static void ash__add_rerun(ash_sheet *s, ash__batch *bt, size_t idx)
+{
+    if (s->g.mark[idx]) return;
+    s->g.mark[idx] = 1;
+    s->g.work2[bt->nrerun++] = (int32_t)idx;
+}
+
+static void ash__mass_of_new_point(ash_sheet *s, size_t idx)
+{
+    /* the paper's rule: every particle has the same mass; the consistent rule re-lumps after */
+    s->g.mass[idx] = s->particle_mass;
+    s->g.inv_mass[idx] = 1.0 / s->particle_mass;
+}
+
+/* Doubles the room of the grid, copying every value bit for bit: (i, j) -> (2i, 2j). The
+   candidate and re-run lists of the batch are carried over. */
+static ash_result ash__regenerate(ash_sheet *s, ash__batch *bt)
+{
+    ash__grid ng, *og = &s->g;
+    ash_result r;
+    int k, b;
+    memset(&ng, 0, sizeof ng);
+    if (og->room >= s->desc.max_level) return ASH_ERR_RANGE;
+    r = ash__grid_geometry(s->desc.nx, s->desc.ny, og->room + 1, &ng);
+    if (r != ASH_OK) return r;
+    r = ash__grid_alloc(&s->al, &ng, ash__is_explicit(s));
+    if (r != ASH_OK) return r;
+    ash__rebuild_lists(s); /* the batch may have inserted points since the last rebuild */
+    for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
+        size_t o = (size_t)og->active[k], n;
+        int i, j;
+        ash__ij(og, o, &i, &j);
+        n = ash__idx(&ng, 2 * i, 2 * j);
+        ng.level[n] = og->level[o];
+        ng.flags[n] = og->flags[o];
+        ng.mass[n] = og->mass[o];
+        ng.inv_mass[n] = og->inv_mass[o];
+        ng.mass_old[n] = og->mass_old[o];
+        for (b = 0; b < 2; b++) {
+            const ash__buf *ob = &og->buf[b];
+            ash__buf *nb = &ng.buf[b];
+            nb->x[n] = ob->x[o]; nb->y[n] = ob->y[o]; nb->z[n] = ob->z[o];
+            nb->vx[n] = ob->vx[o]; nb->vy[n] = ob->vy[o]; nb->vz[n] = ob->vz[o];
+            if (nb->px) { nb->px[n] = ob->px[o]; nb->py[n] = ob->py[o]; nb->pz[n] = ob->pz[o]; }
+        }
+        ash__tree_insert(&ng, (int32_t)n);
+    }
+    if (bt) {
+        int32_t *lists[2];
+        int counts[2], l;
+        lists[0] = og->work; lists[1] = og->work2;
+        counts[0] = bt->ncand; counts[1] = bt->nrerun;
+        for (l = 0; l < 2; l++)
+            for (k = 0; k < counts[l]; k++) {
+                int i, j;
+                size_t n;
+                ash__ij(og, (size_t)lists[l][k], &i, &j);
+                n = ash__idx(&ng, 2 * i, 2 * j);
+                (l ? ng.work2 : ng.work)[k] = (int32_t)n;
+                if (l) ng.mark[n] = 1;
+            }
+    }
+    memcpy(ng.undo, og->undo, sizeof(ash__undo) * s->undo_n);
+    ash__grid_free(&s->al, og);
+    s->g = ng;
+    ash__setup_offsets(s);
+    ash__rebuild_lists(s);
+    s->stats.regenerations++;
+    return ASH_OK;
+}
+
+/* Refines the mass at *idx (Figure 3): raises it one level and activates the 8 lattice points
+   of the new level around it, their state interpolated from the current buffer (the state at
+   the start of the sub-step being re-run). Adds the crease point, its active neighbours and the
+   new masses to the re-run set. *idx is updated if the grid is regenerated. */
+static ash_result ash__refine_node(ash_sheet *s, ash__batch *bt, size_t *idx)
+{
+    ash__grid *g = &s->g;
+    int lev = g->level[*idx], i, j, d, sp;
+    ash__buf *cur;
+    if (lev >= s->desc.max_level) return ASH_OK;
+    if (lev + 1 > g->room) {
+        ash__ij(g, *idx, &i, &j);
+        {
+            ash_result r = ash__regenerate(s, bt);
+            if (r != ASH_OK) return r;
+        }
+        g = &s->g;
+        *idx = ash__idx(g, 2 * i, 2 * j);
+    }
+    ash__ij(g, *idx, &i, &j);
+    cur = &g->buf[s->cur];
+    ash__add_rerun(s, bt, *idx);
+    for (d = 0; d < ASH__DIRS; d++) {
+        size_t q = (size_t)((ptrdiff_t)*idx + s->off[lev][d]);
+        if (ash__active(g, q)) ash__add_rerun(s, bt, q);
+    }
+    sp = 1 << (g->room - lev - 1);
+    for (d = 0; d < ASH__DIRS; d++) {
+        int qi = i + ash__dx[d] * sp, qj = j + ash__dy[d] * sp;
+        size_t q;
+        double st[6];
+        if (qi < 0 || qj < 0 || qi >= g->core_w || qj >= g->core_h) continue;
+        q = ash__idx(g, qi, qj);
+        if (g->level[q] != ASH__INACTIVE) continue;
+        ash__state_at(s, cur, qi, qj, st);
+        cur->x[q] = st[0]; cur->y[q] = st[1]; cur->z[q] = st[2];
+        cur->vx[q] = st[3]; cur->vy[q] = st[4]; cur->vz[q] = st[5];
+        if (cur->px) cur->px[q] = cur->py[q] = cur->pz[q] = 0;
+        ash__log_undo(s, qi, qj, ASH__INACTIVE);
+        g->level[q] = (uint8_t)(lev + 1);
+        g->mass_old[q] = 0;
+        ash__mass_of_new_point(s, q);
+        ash__tree_insert(g, (int32_t)q);
+        ash__add_rerun(s, bt, q);
+    }
+    ash__log_undo(s, i, j, (uint8_t)lev);
+    g->level[*idx] = (uint8_t)(lev + 1);
+    s->stats.refinements++;
+    return ASH_OK;
+}
+
+/* >>mass ------------------------------------------------------------------------------- */
+
+/* Leaf cells of the quadtree over the level-0 cells: a level-l cell is split when its centre
+   is an active mass. */
+typedef void (*ash__leaf_fn)(ash_sheet *s, void *ctx, int i, int j, int lev);
+
+static void ash__walk_cell(ash_sheet *s, void *ctx, ash__leaf_fn fn, int i, int j, int lev)
+{
+    const ash__grid *g = &s->g;
+    int sp = 1 << (g->room - lev);
+    if (lev < g->room && ash__active(g, ash__idx(g, i + sp / 2, j + sp / 2))) {
+        int h = sp / 2;
+        ash__walk_cell(s, ctx, fn, i, j, lev + 1);
+        ash__walk_cell(s, ctx, fn, i + h, j, lev + 1);
+        ash__walk_cell(s, ctx, fn, i + h, j + h, lev + 1);
+        ash__walk_cell(s, ctx, fn, i, j + h, lev + 1);
+        return;
+    }
+    fn(s, ctx, i, j, lev);
+}
+
+static void ash__walk_leaves(ash_sheet *s, void *ctx, ash__leaf_fn fn)
+{
+    int i, j, sp = 1 << s->g.room;
+    for (j = 0; j + sp < s->g.core_h; j += sp)
+        for (i = 0; i + sp < s->g.core_w; i += sp) ash__walk_cell(s, ctx, fn, i, j, 0);
+}
+
+/* Adds weight w to lattice point (i, j), passing a virtual point's share to the masses it is
+   interpolated from (the hanging-node constraint), so the sum is exactly preserved. */
+static void ash__spread(ash_sheet *s, int i, int j, double w)
+{
+    ash__grid *g = &s->g;
+    size_t idx = ash__idx(g, i, j);
+    int t, k, sp;
+    if (ash__active(g, idx)) { g->mass[idx] += w; return; }
+    t = ash__ctz(i, g->room);
+    k = ash__ctz(j, g->room);
+    if (k < t) t = k;
+    sp = 1 << t;
+    if (((i >> t) & 1) && ((j >> t) & 1)) {
+        ash__spread(s, i - sp, j - sp, w * 0.25); ash__spread(s, i + sp, j - sp, w * 0.25);
+        ash__spread(s, i + sp, j + sp, w * 0.25); ash__spread(s, i - sp, j + sp, w * 0.25);
+    } else if ((i >> t) & 1) {
+        ash__spread(s, i - sp, j, w * 0.5); ash__spread(s, i + sp, j, w * 0.5);
+    } else {
+        ash__spread(s, i, j - sp, w * 0.5); ash__spread(s, i, j + sp, w * 0.5);
+    }
+}
+
+static void ash__lump_leaf(ash_sheet *s, void *ctx, int i, int j, int lev)
+{
+    int sp = 1 << (s->g.room - lev);
+    double w = s->density * s->hx * s->hy * ldexp(1.0, -2 * lev) * 0.25;
+    (void)ctx;
+    ash__spread(s, i, j, w);
+    ash__spread(s, i + sp, j, w);
+    ash__spread(s, i + sp, j + sp, w);
+    ash__spread(s, i, j + sp, w);
+}
+
+/* Masses of every active point under the sheet's rule. */
+static void ash__compute_masses(ash_sheet *s)
+{
+    ash__grid *g = &s->g;
+    int k, n = s->level_start[ASH_MAX_LEVEL + 1];
+    if (s->desc.rule == ASH_RULE_PAPER) {
+        for (k = 0; k < n; k++) {
+            g->mass[g->active[k]] = s->particle_mass;
+            g->inv_mass[g->active[k]] = 1.0 / s->particle_mass;
+        }
+        return;
+    }
+    for (k = 0; k < n; k++) g->mass[g->active[k]] = 0;
+    ash__walk_leaves(s, NULL, ash__lump_leaf);
+    for (k = 0; k < n; k++) {
+        size_t i = (size_t)g->active[k];
+        ASH_ASSERT(g->mass[i] > 0);
+        g->inv_mass[i] = 1.0 / g->mass[i];
+    }
+}
+
+/* After the consistent rule re-lumps masses, the masses whose mass changed share one velocity
+   correction that restores the linear momentum the sheet had before the refinement; an explicit
+   mass keeps the impulse it is owed (pending * old mass). */
+static void ash__conserve_momentum(ash_sheet *s)
+{
+    ash__grid *g = &s->g;
+    ash__buf *b = &g->buf[s->cur];
+    long double dp[3] = {0, 0, 0}, msum = 0;
+    int k, n = s->level_start[ASH_MAX_LEVEL + 1];
+    for (k = 0; k < n; k++) {
+        size_t i = (size_t)g->active[k];
+        long double dm = (long double)g->mass_old[i] - (long double)g->mass[i];
+        if (g->mass_old[i] == g->mass[i]) continue;
+        dp[0] += dm * b->vx[i]; dp[1] += dm * b->vy[i]; dp[2] += dm * b->vz[i];
+        if (!(g->flags[i] & ASH__FLAG_CLAMPED)) msum += g->mass[i];
+        if (b->px && g->mass_old[i] > 0) {
+            double f = g->mass_old[i] / g->mass[i];
+            b->px[i] *= f; b->py[i] *= f; b->pz[i] *= f;
+        }
+    }
+    if (msum <= 0) return;
+    for (k = 0; k < n; k++) {
+        size_t i = (size_t)g->active[k];
+        if (g->mass_old[i] == g->mass[i] || (g->flags[i] & ASH__FLAG_CLAMPED)) continue;
+        b->vx[i] += (ash_real)(dp[0] / msum);
+        b->vy[i] += (ash_real)(dp[1] / msum);
+        b->vz[i] += (ash_real)(dp[2] / msum);
+    }
+}
+
+static void ash__save_masses(ash_sheet *s)
+{
+    ash__grid *g = &s->g;
+    int k, n = s->level_start[ASH_MAX_LEVEL + 1];
+    for (k = 0; k < n; k++) g->mass_old[g->active[k]] = g->mass[g->active[k]];
+}
+
+/* >>rollback --------------------------------------------------------------------------- */
+
+/* Keeps the active points' state at the start of a mutating call, so a failure can put the
+   sheet back exactly. Allocates only when the sheet has grown since the last call. */
+static ash_result ash__snapshot(ash_sheet *s)
+{
+    ash__grid *g = &s->g;
+    const ash__buf *b = &g->buf[s->cur];
+    size_t n = (size_t)s->level_start[ASH_MAX_LEVEL + 1], k;
+    if (n > s->snap_cap) {
+        size_t cap = n + n / 2 + 16;
+        int32_t *ij = (int32_t *)ash__alloc(&s->al, sizeof(int32_t) * 2 * cap);
+        ash_real *st = ij ? (ash_real *)ash__alloc(&s->al, sizeof(ash_real) * 6 * cap) : NULL;
+        if (!st) {
+            ash__free(&s->al, ij, sizeof(int32_t) * 2 * cap);
+            return ASH_ERR_NOMEM;
+        }
+        ash__free(&s->al, s->snap_ij, sizeof(int32_t) * 2 * s->snap_cap);
+        ash__free(&s->al, s->snap_state, sizeof(ash_real) * 6 * s->snap_cap);
+        s->snap_ij = ij;
+        s->snap_state = st;
+        s->snap_cap = cap;
+    }
+    for (k = 0; k < n; k++) {
+        size_t i = (size_t)g->active[k];
+        int ii, jj;
+        ash_real *st = s->snap_state + 6 * k;
+        ash__ij(g, i, &ii, &jj);
+        s->snap_ij[2 * k] = ii;
+        s->snap_ij[2 * k + 1] = jj;
+        st[0] = b->x[i]; st[1] = b->y[i]; st[2] = b->z[i];
+        st[3] = b->vx[i]; st[4] = b->vy[i]; st[5] = b->vz[i];
+    }
+    s->snap_n = n;
+    s->snap_room = g->room;
+    s->snap_finest = s->finest;
+    s->snap_time = s->time;
+    s->undo_n = 0;
+    return ASH_OK;
+}
+
+/* Undoes every level change since the snapshot and restores the state. The grid may keep a
+   larger room: room is capacity, not state. */
+static void ash__rollback(ash_sheet *s)
+{
+    ash__grid *g = &s->g;
+    ash__buf *b;
+    size_t k;
+    while (s->undo_n > 0) {
+        const ash__undo *u = &g->undo[--s->undo_n];
+        int sh = g->room - u->room;
+        size_t idx = ash__idx(g, u->i << sh, u->j << sh);
+        if (u->old_level == ASH__INACTIVE) ash__tree_remove(g, (int32_t)idx);
+        g->level[idx] = u->old_level;
+    }
+    memset(g->mark, 0, g->nodes);
+    b = &g->buf[s->cur];
+    for (k = 0; k < s->snap_n; k++) {
+        int sh = g->room - s->snap_room;
+        size_t i = ash__idx(g, s->snap_ij[2 * k] << sh, s->snap_ij[2 * k + 1] << sh);
+        const ash_real *st = s->snap_state + 6 * k;
+        b->x[i] = st[0]; b->y[i] = st[1]; b->z[i] = st[2];
+        b->vx[i] = st[3]; b->vy[i] = st[4]; b->vz[i] = st[5];
+        if (b->px) b->px[i] = b->py[i] = b->pz[i] = 0;
+    }
+    s->time = s->snap_time;
+    ash__rebuild_lists(s);
+    ash__compute_masses(s);
+}
+
+/* >>step ------------------------------------------------------------------------------- */
+
+/* Collision phase hook: filled by the collision section when the scene has obstacles. */
+static void ash__collide(ash_sheet *s, const int32_t *list, int n, double t, double dtf)
+{
+    (void)s; (void)list; (void)n; (void)t; (void)dtf;
+}
+
+/* Collects into g.work the due masses below max_level whose split condition holds in the
+   buffer just written. */
+static int ash__find_creases(ash_sheet *s, const int32_t *list, int n, int lmin)
+{
+    ash__grid *g = &s->g;
+    const ash__buf *b = &g->buf[s->cur ^ 1];
+    int k, nc = 0;
+    for (k = 0; k < n; k++) {
+        size_t i = (size_t)list[k];
+        int lev = g->level[i];
+        if (lev < lmin || lev >= s->desc.max_level) continue;
+        if (ash__creased(s, b, i, lev)) g->work[nc++] = (int32_t)i;
+    }
+    return nc;
+}
+
+static double ash__now(const ash_sheet *s) { return s->desc.clock(s->desc.clock_user); }
+
+/* Refines the candidates in g.work (Section 4.2, steps 1-3): the set to re-run is left in
+   g.work2. Returns 1 in *full when the whole sub-step must be re-run. */
+static ash_result ash__refine_batch(ash_sheet *s, ash__batch *bt, int *full)
+{
+    int k, old_finest = s->finest;
+    ash_result r = ASH_OK;
+    if (s->desc.rule == ASH_RULE_CONSISTENT) ash__save_masses(s);
+    bt->nrerun = 0;
+    for (k = 0; k < bt->ncand && r == ASH_OK; k++) {
+        size_t idx = (size_t)s->g.work[k];
+        r = ash__refine_node(s, bt, &idx);
+    }
+    for (k = 0; k < bt->nrerun; k++) s->g.mark[s->g.work2[k]] = 0;
+    ash__rebuild_lists(s);
+    if (r != ASH_OK) return r;
+    if (s->desc.rule == ASH_RULE_CONSISTENT) {
+        ash__compute_masses(s);
+        ash__conserve_momentum(s);
+    }
+    /* new masses at a finer level shrink the sub-step; re-lumped masses change every
+       neighbour's acceleration: both need the whole sub-step again */
+    *full = s->finest != old_finest || s->desc.rule == ASH_RULE_CONSISTENT;
+    return ASH_OK;
+}
+
+/* One sub-step at tick tau, with refinement and re-runs until no split condition holds. */
+static ash_result ash__substep(ash_sheet *s, int64_t tau, double t0)
+{
+    ash__grid *g;
+    int L = s->desc.max_level, lmin = ash__lmin(s, tau);
+    const int32_t *list;
+    int n;
+    for (;;) {
+        int64_t h = (int64_t)1 << (L - s->finest);
+        double tick = ash__dt_level(s, L), dtf = tick * (double)h, t = t0 + tick * (double)tau;
+        ash__batch bt;
+        int full = 0;
+        double c0;
+        g = &s->g;
+        list = g->active;
+        n = s->level_start[ASH_MAX_LEVEL + 1];
+        ash__advance(s, list, n, lmin, tau, h, t, dtf);
+        ash__advance_clamps(s, t, dtf);
+        c0 = ash__now(s);
+        ash__collide(s, list, n, t, dtf);
+        s->stats.step.collision += ash__now(s) - c0;
+        s->stats.substeps++;
+        if (!s->desc.adaptive) return ASH_OK;
+        bt.ncand = ash__find_creases(s, list, n, lmin);
+        while (bt.ncand > 0) {
+            double r0 = ash__now(s), r1;
+            ash_result r = ash__refine_batch(s, &bt, &full);
+            r1 = ash__now(s);
+            s->stats.step.refinement += r1 - r0;
+            if (r != ASH_OK) return r;
+            if (full) break;
+            /* Section 4.2 step 4: re-run the sub-step for the crease points, their neighbours
+               and the new masses, from the state at the start of the sub-step */
+            g = &s->g;
+            ash__advance(s, g->work2, bt.nrerun, lmin, tau, h, t, dtf);
+            ash__advance_clamps(s, t, dtf);
+            ash__collide(s, g->work2, bt.nrerun, t, dtf);
+            s->stats.backups++;
+            bt.ncand = ash__find_creases(s, g->work2, bt.nrerun, lmin);
+            s->stats.step.backup += ash__now(s) - r1;
+        }
+        if (!full) return ASH_OK;
+        s->stats.backups++;
+    }
+}
+
+static int ash__all_finite(const ash_sheet *s)
+{
+    const ash__grid *g = &s->g;
+    const ash__buf *b = &g->buf[s->cur];
+    int k, n = s->level_start[ASH_MAX_LEVEL + 1];
+    for (k = 0; k < n; k++) {
+        size_t i = (size_t)g->active[k];
+        double sum = (double)b->x[i] + (double)b->y[i] + (double)b->z[i] + (double)b->vx[i] +
+                     (double)b->vy[i] + (double)b->vz[i];
+        if (!ash__finite(sum)) return 0;
+    }
+    return 1;
+}
+
+static void ash__begin_stats(ash_sheet *s)
+{
+    memset(&s->stats.step, 0, sizeof s->stats.step);
+    s->stats.spring_evals = s->stats.substeps = s->stats.refinements = 0;
+    s->stats.backups = s->stats.regenerations = 0;
+    s->stats.collision_tests = s->stats.contacts = 0;
+}
+
+static void ash__end_stats(ash_sheet *s, double t0)
+{
+    ash_stats *st = &s->stats;
+    st->step.total = ash__now(s) - t0;
+    st->step.dynamics = st->step.total - st->step.collision - st->step.backup - st->step.refinement;
+    if (st->step.dynamics < 0) st->step.dynamics = 0;
+    st->sum.collision += st->step.collision;
+    st->sum.dynamics += st->step.dynamics;
+    st->sum.backup += st->step.backup;
+    st->sum.refinement += st->step.refinement;
+    st->sum.total += st->step.total;
+    st->spring_evals_sum += st->spring_evals;
+    st->substeps_sum += st->substeps;
+    st->refinements_sum += st->refinements;
+    st->backups_sum += st->backups;
+    st->active_points = s->level_start[ASH_MAX_LEVEL + 1];
+    st->finest_level = s->finest;
+    st->room = s->g.room;
+    st->grid_nodes = (int)s->g.core_nodes;
+}
+
+ASHDEF ash_result ash_step(ash_sheet *s)
+{
+    double t0;
+    int64_t tau, end;
+    ash_result r;
+    if (!s) return ASH_ERR_NULL;
+    t0 = ash__now(s);
+    r = ash__snapshot(s);
+    if (r != ASH_OK) return ash__fail(s, r, "ash_step: no memory for the rollback snapshot");
+    ash__begin_stats(s);
+    end = (int64_t)s->desc.substeps << s->desc.max_level;
+    for (tau = 0; tau < end;) {
+        r = ash__substep(s, tau, s->time);
+        if (r != ASH_OK) {
+            ash__rollback(s);
+            return ash__fail(s, r, "ash_step: refinement failed (%s); the step was rolled back",
+                             ash_result_string(r));
+        }
+        s->cur ^= 1;
+        tau += (int64_t)1 << (s->desc.max_level - s->finest);
+    }
+    if (!ash__all_finite(s)) {
+        ash__rollback(s);
+        return ash__fail(s, ASH_ERR_DIVERGED,
+                         "ash_step: a position or velocity became non-finite at t = %g s; the "
+                         "step was rolled back (reduce time_step or raise substeps)",
+                         s->time);
+    }
+    s->time = s->snap_time + s->desc.time_step;
+    s->stats.steps++;
+    ash__end_stats(s, t0);
+    return ASH_OK;
+}
+
+/* >>validate --------------------------------------------------------------------------- */
+
+ASHDEF ash_desc ash_desc_default(void)
+{
+    ash_desc d;
+    memset(&d, 0, sizeof d);
+    d.nx = 10; d.ny = 10;
+    d.size_x = 1.0; d.size_y = 1.0;
+    d.axis_u[0] = 1.0; d.axis_v[1] = 1.0;
+    d.mass = 0.1;
+    d.stiffness = 100.0;
+    d.damping = 0.2;
+    d.gravity[2] = -9.81;
+    d.time_step = 1.0 / 60.0;
+    d.substeps = 0;
+    d.split_angle = 25.0;
+    d.split_angle_step = 15.0;
+    d.max_level = 3;
+    d.initial_room = 2;
+    d.start_level = 0;
+    d.adaptive = 1;
+    d.rule = ASH_RULE_PAPER;
+    d.integrator = ASH_EXPLICIT_EULER;
+    d.check_stability = 1;
+    d.thickness = 0.005;
+    return d;
+}
+
+/* Is level-0 sub-step dt inside the Euler stability region at every level? For a mode of
+   frequency w and damping rate g = (c/k) w^2 (dashpots along the springs), forward Euler needs
+   dt < c/k and w^2 dt (2 c/k - dt) < 4; symplectic Euler needs w^2 dt (dt + 2 c/k) < 4 (Jury
+   conditions on the 2x2 update). w^2 is bounded by Gershgorin: 2 max(sum of k at a mass / m). */
+static int ash__stable_at(const ash_desc *d, double dt0)
+{
+    double hx = d->size_x / (d->nx - 1), hy = d->size_y / (d->ny - 1);
+    double m_paper = d->mass / ((double)d->nx * d->ny);
+    double m_cell = d->mass / (d->size_x * d->size_y) * hx * hy;
+    int l;
+    if (d->integrator == ASH_IMPLICIT_EULER) return 1;
+    for (l = 0; l <= d->max_level; l++) {
+        double dt = dt0 * ldexp(1.0, -l), ksum, m, w2, tau;
+        if (d->rule == ASH_RULE_PAPER) {
+            ksum = 8.0 * d->stiffness * ldexp(1.0, l);
+            m = m_paper;
+        } else {
+            /* a corner mass: 3 springs on a quarter cell, the largest k / m at a level */
+            ksum = 3.0 * d->stiffness;
+            m = m_cell * 0.25 * ldexp(1.0, -2 * l);
+        }
+        w2 = 2.0 * ksum / m;
+        tau = d->damping / d->stiffness * (d->rule == ASH_RULE_PAPER ? 1.0 : ldexp(1.0, -l));
+        if (d->integrator == ASH_EXPLICIT_EULER) {
+            if (!(dt < tau) || !(w2 * dt * (2.0 * tau - dt) < 4.0)) return 0;
+        } else if (!(w2 * dt * (dt + 2.0 * tau) < 4.0)) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+ASHDEF double ash_stable_substep(const ash_desc *d)
+{
+    double lo = 0.0, hi = 1.0;
+    int it;
+    if (!d || d->nx < 2 || d->ny < 2 || !(d->mass > 0) || !(d->stiffness > 0)) return 0.0;
+    if (!ash__stable_at(d, 1e-12)) return 0.0;
+    while (ash__stable_at(d, hi) && hi < 1e6) hi *= 2.0;
+    for (it = 0; it < 80; it++) {
+        double mid = 0.5 * (lo + hi);
+        if (ash__stable_at(d, mid)) lo = mid;
+        else hi = mid;
+    }
+    return lo;
+}
+
+#define ASH__CHECK(cond, code, ...) \
+    do { if (!(cond)) { if (err) snprintf(err, errn, __VA_ARGS__); return code; } } while (0)
+
+/* Every check of a desc, with the first failure's message in err. */
+static ash_result ash__validate_desc(const ash_desc *d, char *err, size_t errn)
+{
+    double scalars[10];
+    int k;
+    scalars[0] = d->size_x; scalars[1] = d->size_y; scalars[2] = d->mass;
+    scalars[3] = d->stiffness; scalars[4] = d->damping; scalars[5] = d->time_step;
+    scalars[6] = d->split_angle; scalars[7] = d->split_angle_step; scalars[8] = d->thickness;
+    scalars[9] = 0;
+    for (k = 0; k < 9; k++)
+        ASH__CHECK(ash__finite(scalars[k]), ASH_ERR_NOT_FINITE, "desc: a scalar parameter is NaN or infinite (index %d)", k);
+    ASH__CHECK(ash__finite3(d->origin) && ash__finite3(d->axis_u) && ash__finite3(d->axis_v) &&
+               ash__finite3(d->gravity), ASH_ERR_NOT_FINITE, "desc: origin, axes or gravity is NaN or infinite");
+    ASH__CHECK(d->nx >= 2 && d->ny >= 2, ASH_ERR_RANGE, "desc: nx and ny must be >= 2 (got %d x %d)", d->nx, d->ny);
+    ASH__CHECK(d->nx <= 65536 && d->ny <= 65536, ASH_ERR_SIZE, "desc: nx and ny must be <= 65536 (got %d x %d)", d->nx, d->ny);
+    ASH__CHECK(d->size_x > 0 && d->size_y > 0, ASH_ERR_RANGE, "desc: size_x and size_y must be > 0 m");
+    ASH__CHECK(d->mass > 0, ASH_ERR_RANGE, "desc: mass must be > 0 kg (got %g)", d->mass);
+    ASH__CHECK(d->stiffness > 0, ASH_ERR_RANGE, "desc: stiffness must be > 0 N/m (got %g)", d->stiffness);
+    ASH__CHECK(d->damping >= 0, ASH_ERR_RANGE, "desc: damping must be >= 0 N s/m (got %g)", d->damping);
+    ASH__CHECK(d->time_step > 0, ASH_ERR_RANGE, "desc: time_step must be > 0 s (got %g)", d->time_step);
+    ASH__CHECK(d->substeps >= 0 && d->substeps <= 1000000, ASH_ERR_RANGE, "desc: substeps must be in 0..1000000");
+    ASH__CHECK(d->split_angle >= 0 && d->split_angle_step >= 0, ASH_ERR_RANGE, "desc: split angles must be >= 0 degrees");
+    ASH__CHECK(d->max_level >= 0 && d->max_level <= ASH_MAX_LEVEL, ASH_ERR_RANGE, "desc: max_level must be in 0..%d (got %d)", ASH_MAX_LEVEL, d->max_level);
+    ASH__CHECK(d->start_level >= 0 && d->start_level <= d->max_level, ASH_ERR_RANGE, "desc: start_level must be in 0..max_level");
+    ASH__CHECK(d->initial_room >= 0 && d->initial_room <= ASH_MAX_LEVEL, ASH_ERR_RANGE, "desc: initial_room must be in 0..%d", ASH_MAX_LEVEL);
+    ASH__CHECK(d->thickness >= 0, ASH_ERR_RANGE, "desc: thickness must be >= 0 m");
+    ASH__CHECK((int)d->rule == ASH_RULE_PAPER || (int)d->rule == ASH_RULE_CONSISTENT, ASH_ERR_RANGE, "desc: unknown rule %d", (int)d->rule);
+    ASH__CHECK((int)d->integrator >= 0 && (int)d->integrator <= 2, ASH_ERR_RANGE, "desc: unknown integrator %d", (int)d->integrator);
+#ifndef ASH_USE_CHOLMOD
+    ASH__CHECK(d->integrator != ASH_IMPLICIT_EULER, ASH_ERR_UNAVAILABLE, "desc: the implicit integrator needs ASH_USE_CHOLMOD");
+#endif
+    ASH__CHECK(!d->allocator.alloc == !d->allocator.free, ASH_ERR_NULL, "desc: allocator.alloc and allocator.free must both be set or both NULL");
+    {
+        double nu = sqrt(d->axis_u[0] * d->axis_u[0] + d->axis_u[1] * d->axis_u[1] + d->axis_u[2] * d->axis_u[2]);
+        double nv = sqrt(d->axis_v[0] * d->axis_v[0] + d->axis_v[1] * d->axis_v[1] + d->axis_v[2] * d->axis_v[2]);
+        ASH__CHECK(fabs(nu - 1.0) < 1e-6 && fabs(nv - 1.0) < 1e-6, ASH_ERR_RANGE, "desc: axis_u and axis_v must be unit vectors");
+    }
+    {
+        ash__grid g;
+        int room = d->max_level;
+        ASH__CHECK(ash__grid_geometry(d->nx, d->ny, room, &g) == ASH_OK, ASH_ERR_SIZE,
+                   "desc: a %d x %d sheet refined to level %d needs more than 2^31 grid nodes", d->nx, d->ny, room);
+    }
+    return ASH_OK;
+}
+
+/* Resolves substeps = 0 to the smallest count inside the stability bound (with a 10 % margin)
+   and refuses a given count outside it when check_stability is on. */
+static ash_result ash__resolve_substeps(ash_desc *d, char *err, size_t errn)
+{
+    double bound = ash_stable_substep(d);
+    if (d->integrator == ASH_IMPLICIT_EULER) { if (d->substeps == 0) d->substeps = 1; return ASH_OK; }
+    if (d->substeps == 0) {
+        double n;
+        ASH__CHECK(bound > 0, ASH_ERR_UNSTABLE, "desc: explicit Euler has no stable step without damping (damping = 0)");
+        n = ceil(d->time_step / (0.9 * bound));
+        ASH__CHECK(n <= 1000000, ASH_ERR_UNSTABLE, "desc: a stable step needs %g sub-steps per step (over 1000000)", n);
+        d->substeps = n < 1 ? 1 : (int)n;
+        return ASH_OK;
+    }
+    if (d->check_stability)
+        ASH__CHECK(d->time_step / d->substeps < bound, ASH_ERR_UNSTABLE,
+                   "desc: sub-step %g s exceeds the stability bound %g s of %s Euler (raise substeps to %d or set check_stability = 0)",
+                   d->time_step / d->substeps, bound, d->integrator == ASH_EXPLICIT_EULER ? "explicit" : "symplectic",
+                   (int)ceil(d->time_step / (0.9 * bound)));
+    return ASH_OK;
+}
+
+/* >>lifecycle -------------------------------------------------------------------------- */
+
+static void ash__place_level0(ash_sheet *s)
+{
+    ash__grid *g = &s->g;
+    const ash_desc *d = &s->desc;
+    int i, j, sp = 1 << g->room, b;
+    for (j = 0; j < d->ny; j++)
+        for (i = 0; i < d->nx; i++) {
+            size_t idx = ash__idx(g, i * sp, j * sp);
+            double u = i * s->hx, v = j * s->hy;
+            for (b = 0; b < 2; b++) {
+                ash__buf *f = &g->buf[b];
+                f->x[idx] = d->origin[0] + u * d->axis_u[0] + v * d->axis_v[0];
+                f->y[idx] = d->origin[1] + u * d->axis_u[1] + v * d->axis_v[1];
+                f->z[idx] = d->origin[2] + u * d->axis_u[2] + v * d->axis_v[2];
+            }
+            g->level[idx] = 0;
+            ash__tree_insert(g, (int32_t)idx);
+        }
+}
+
+ASHDEF ash_result ash_create(const ash_desc *desc, ash_sheet **out)
+{
+    ash_allocator al;
+    ash_sheet *s;
+    ash_desc d;
+    ash_result r;
+    int room;
+    if (!out) return ASH_ERR_NULL;
+    *out = NULL;
+    if (!desc) return ASH_ERR_NULL;
+    d = *desc;
+    r = ash__validate_desc(&d, NULL, 0);
+    if (r != ASH_OK) {
+        if (d.log) {
+            char msg[256];
+            ash__validate_desc(&d, msg, sizeof msg);
+            d.log(d.log_user, ASH_LOG_ERROR, msg);
+        }
+        return r;
+    }
+    r = ash__resolve_substeps(&d, NULL, 0);
+    if (r != ASH_OK) {
+        if (d.log) {
+            char msg[256];
+            ash__resolve_substeps(&d, msg, sizeof msg);
+            d.log(d.log_user, ASH_LOG_ERROR, msg);
+        }
+        return r;
+    }
+    if (!d.clock) d.clock = ash__default_clock;
+    if (d.allocator.alloc) al = d.allocator;
+    else { al.alloc = ash__default_alloc; al.free = ash__default_free; al.user = NULL; }
+    s = (ash_sheet *)ash__alloc(&al, sizeof *s);
+    if (!s) return ASH_ERR_NOMEM;
+    memset(s, 0, sizeof *s);
+    s->desc = d;
+    s->al = al;
+    s->hx = d.size_x / (d.nx - 1);
+    s->hy = d.size_y / (d.ny - 1);
+    s->particle_mass = d.mass / ((double)d.nx * d.ny);
+    s->density = d.mass / (d.size_x * d.size_y);
+    room = d.initial_room < d.max_level ? d.initial_room : d.max_level;
+    if (room < d.start_level) room = d.start_level;
+    r = ash__grid_geometry(d.nx, d.ny, room, &s->g);
+    if (r == ASH_OK) r = ash__grid_alloc(&al, &s->g, d.integrator == ASH_EXPLICIT_EULER);
+    if (r != ASH_OK) {
+        ash__free(&al, s, sizeof *s);
+        return r;
+    }
+    ash__setup_levels(s);
+    ash__setup_offsets(s);
+    ash__place_level0(s);
+    ash__rebuild_lists(s);
+    ash__compute_masses(s);
+    if (d.start_level > 0) {
+        r = ash_refine_region(s, 0.0, 0.0, 1.0, 1.0, d.start_level);
+        if (r != ASH_OK) {
+            ash_destroy(s);
+            return r;
+        }
+    }
+    s->stats.active_points = s->level_start[ASH_MAX_LEVEL + 1];
+    s->stats.room = s->g.room;
+    s->stats.grid_nodes = (int)s->g.core_nodes;
+    s->stats.finest_level = s->finest;
+    *out = s;
+    return ASH_OK;
+}
+
+ASHDEF void ash_destroy(ash_sheet *s)
+{
+    ash_allocator al;
+    if (!s) return;
+    al = s->al;
+    ash__grid_free(&al, &s->g);
+    ash__free(&al, s->snap_ij, sizeof(int32_t) * 2 * s->snap_cap);
+    ash__free(&al, s->snap_state, sizeof(ash_real) * 6 * s->snap_cap);
+    ash__free(&al, s->clamps, sizeof(ash__clamp) * (size_t)s->clamp_cap);
+    ash__free(&al, s, sizeof *s);
+}
+
+/* >>clamps ----------------------------------------------------------------------------- */
+
+ASHDEF ash_result ash_clamp(ash_sheet *s, int i, int j, ash_path_fn path, void *user)
+{
+    ash__grid *g;
+    size_t idx;
+    int c;
+    if (!s) return ASH_ERR_NULL;
+    g = &s->g;
+    if (i < 0 || j < 0 || i >= s->desc.nx || j >= s->desc.ny)
+        return ash__fail(s, ASH_ERR_RANGE, "ash_clamp: (%d, %d) is outside the %d x %d grid", i, j, s->desc.nx, s->desc.ny);
+    idx = ash__idx(g, i << g->room, j << g->room);
+    for (c = 0; c < s->nclamps; c++)
+        if (s->clamps[c].i0 == i && s->clamps[c].j0 == j) break;
+    if (c == s->nclamps && s->nclamps == s->clamp_cap) {
+        int cap = s->clamp_cap ? 2 * s->clamp_cap : 8;
+        ash__clamp *n = (ash__clamp *)ash__alloc(&s->al, sizeof(ash__clamp) * (size_t)cap);
+        if (!n) return ash__fail(s, ASH_ERR_NOMEM, "ash_clamp: out of memory");
+        if (s->nclamps) memcpy(n, s->clamps, sizeof(ash__clamp) * (size_t)s->nclamps);
+        ash__free(&s->al, s->clamps, sizeof(ash__clamp) * (size_t)s->clamp_cap);
+        s->clamps = n;
+        s->clamp_cap = cap;
+    }
+    if (c == s->nclamps) s->nclamps++;
+    s->clamps[c].i0 = i;
+    s->clamps[c].j0 = j;
+    s->clamps[c].path = path;
+    s->clamps[c].user = user;
+    s->clamps[c].anchor[0] = g->buf[s->cur].x[idx];
+    s->clamps[c].anchor[1] = g->buf[s->cur].y[idx];
+    s->clamps[c].anchor[2] = g->buf[s->cur].z[idx];
+    g->flags[idx] |= ASH__FLAG_CLAMPED;
+    return ASH_OK;
+}
+
+ASHDEF ash_result ash_unclamp(ash_sheet *s, int i, int j)
+{
+    int c;
+    if (!s) return ASH_ERR_NULL;
+    for (c = 0; c < s->nclamps; c++)
+        if (s->clamps[c].i0 == i && s->clamps[c].j0 == j) {
+            size_t idx = ash__idx(&s->g, i << s->g.room, j << s->g.room);
+            s->g.flags[idx] &= (uint8_t)~ASH__FLAG_CLAMPED;
+            s->clamps[c] = s->clamps[--s->nclamps];
+            return ASH_OK;
+        }
+    return ash__fail(s, ASH_ERR_RANGE, "ash_unclamp: (%d, %d) is not clamped", i, j);
+}
+
+/* >>explicit refinement ---------------------------------------------------------------- */
+
+ASHDEF ash_result ash_refine_region(ash_sheet *s, double u0, double v0, double u1, double v1,
+                                    int level)
+{
+    ash_result r;
+    if (!s) return ASH_ERR_NULL;
+    if (!ash__finite(u0) || !ash__finite(v0) || !ash__finite(u1) || !ash__finite(v1))
+        return ash__fail(s, ASH_ERR_NOT_FINITE, "ash_refine_region: a bound is NaN or infinite");
+    if (u0 < 0 || v0 < 0 || u1 > 1 || v1 > 1 || u0 > u1 || v0 > v1)
+        return ash__fail(s, ASH_ERR_RANGE, "ash_refine_region: need 0 <= u0 <= u1 <= 1 and 0 <= v0 <= v1 <= 1");
+    if (level < 0 || level > s->desc.max_level)
+        return ash__fail(s, ASH_ERR_RANGE, "ash_refine_region: level %d is outside 0..max_level (%d)", level, s->desc.max_level);
+    r = ash__snapshot(s);
+    if (r != ASH_OK) return ash__fail(s, r, "ash_refine_region: no memory for the rollback snapshot");
+    for (;;) {
+        ash__grid *g = &s->g;
+        ash__batch bt;
+        int k, n = s->level_start[ASH_MAX_LEVEL + 1], full;
+        bt.ncand = bt.nrerun = 0;
+        for (k = 0; k < n; k++) {
+            int i, j;
+            double u, v;
+            size_t idx = (size_t)g->active[k];
+            if (g->level[idx] >= level) continue;
+            ash__ij(g, idx, &i, &j);
+            u = (double)i / (g->core_w - 1);
+            v = (double)j / (g->core_h - 1);
+            if (u >= u0 - 1e-12 && u <= u1 + 1e-12 && v >= v0 - 1e-12 && v <= v1 + 1e-12)
+                g->work[bt.ncand++] = (int32_t)idx;
+        }
+        if (bt.ncand == 0) break;
+        r = ash__refine_batch(s, &bt, &full);
+        if (r != ASH_OK) {
+            ash__rollback(s);
+            return ash__fail(s, r, "ash_refine_region: %s; the sheet is unchanged", ash_result_string(r));
+        }
+    }
+    s->stats.active_points = s->level_start[ASH_MAX_LEVEL + 1];
+    s->stats.finest_level = s->finest;
+    s->stats.room = s->g.room;
+    s->stats.grid_nodes = (int)s->g.core_nodes;
+    return ASH_OK;
+}
+
+ASHDEF ash_result ash_set_point(ash_sheet *s, int k, const double pos[3], const double vel[3])
+{
+    ash__buf *b;
+    size_t i;
+    if (!s) return ASH_ERR_NULL;
+    if (k < 0 || k >= s->level_start[ASH_MAX_LEVEL + 1])
+        return ash__fail(s, ASH_ERR_RANGE, "ash_set_point: point %d is not active", k);
+    if ((pos && !ash__finite3(pos)) || (vel && !ash__finite3(vel)))
+        return ash__fail(s, ASH_ERR_NOT_FINITE, "ash_set_point: position or velocity is NaN or infinite");
+    b = &s->g.buf[s->cur];
+    i = (size_t)s->g.active[k];
+    if (pos) { b->x[i] = pos[0]; b->y[i] = pos[1]; b->z[i] = pos[2]; }
+    if (vel) { b->vx[i] = vel[0]; b->vy[i] = vel[1]; b->vz[i] = vel[2]; }
+    return ASH_OK;
+}
+
+/* >>queries ---------------------------------------------------------------------------- */
+
+ASHDEF ash_view ash_get_view(const ash_sheet *s)
+{
+    ash_view v;
+    const ash__buf *b = &s->g.buf[s->cur];
+    v.count = s->level_start[ASH_MAX_LEVEL + 1];
+    v.index = s->g.active;
+    v.x = b->x; v.y = b->y; v.z = b->z; v.vx = b->vx; v.vy = b->vy; v.vz = b->vz;
+    v.level = s->g.level;
+    v.stride = s->g.stride; v.pad = s->g.pad; v.room = s->g.room;
+    v.core_w = s->g.core_w; v.core_h = s->g.core_h;
+    return v;
+}
+
+ASHDEF void ash_view_uv(const ash_view *v, int k, double *u, double *w)
+{
+    int idx = v->index[k];
+    *u = (double)(idx % v->stride - v->pad) / (double)(v->core_w - 1);
+    *w = (double)(idx / v->stride - v->pad) / (double)(v->core_h - 1);
+}
+
+ASHDEF ash_stats ash_get_stats(const ash_sheet *s) { return s->stats; }
+ASHDEF double ash_time(const ash_sheet *s) { return s->time; }
+ASHDEF ash_desc ash_get_desc(const ash_sheet *s) { return s->desc; }
+
+/* The leaf cell of level <= room that holds lattice-unit point (fi, fj). */
+static int ash__leaf_of(const ash_sheet *s, double fi, double fj, int *ci, int *cj)
+{
+    const ash__grid *g = &s->g;
+    int sp = 1 << g->room, lev = 0;
+    int i = (int)floor(fi / sp) * sp, j = (int)floor(fj / sp) * sp;
+    if (i > g->core_w - 1 - sp) i = g->core_w - 1 - sp;
+    if (j > g->core_h - 1 - sp) j = g->core_h - 1 - sp;
+    while (lev < g->room) {
+        int h = sp / 2;
+        if (!ash__active(g, ash__idx(g, i + h, j + h))) break;
+        if (fi >= i + h) i += h;
+        if (fj >= j + h) j += h;
+        sp = h;
+        lev++;
+    }
+    *ci = i; *cj = j;
+    return lev;
+}
+
+ASHDEF ash_result ash_sample(const ash_sheet *s, double u, double v, double pos[3], double vel[3])
+{
+    const ash__grid *g;
+    double fi, fj, a, b, c[4][6];
+    int i, j, lev, sp, k;
+    if (!s || !pos) return ASH_ERR_NULL;
+    if (!(u >= 0 && u <= 1 && v >= 0 && v <= 1)) return ASH_ERR_RANGE;
+    g = &s->g;
+    fi = u * (g->core_w - 1);
+    fj = v * (g->core_h - 1);
+    lev = ash__leaf_of(s, fi, fj, &i, &j);
+    sp = 1 << (g->room - lev);
+    ash__state_at(s, &g->buf[s->cur], i, j, c[0]);
+    ash__state_at(s, &g->buf[s->cur], i + sp, j, c[1]);
+    ash__state_at(s, &g->buf[s->cur], i + sp, j + sp, c[2]);
+    ash__state_at(s, &g->buf[s->cur], i, j + sp, c[3]);
+    a = (fi - i) / sp;
+    b = (fj - j) / sp;
+    for (k = 0; k < 3; k++) {
+        pos[k] = (1 - a) * (1 - b) * c[0][k] + a * (1 - b) * c[1][k] + a * b * c[2][k] + (1 - a) * b * c[3][k];
+        if (vel)
+            vel[k] = (1 - a) * (1 - b) * c[0][k + 3] + a * (1 - b) * c[1][k + 3] + a * b * c[2][k + 3] +
+                     (1 - a) * b * c[3][k + 3];
+    }
+    return ASH_OK;
+}
+
+ASHDEF double ash_total_mass(const ash_sheet *s)
+{
+    long double m = 0;
+    int k;
+    for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) m += s->g.mass[s->g.active[k]];
+    return (double)m;
+}
+
+ASHDEF void ash_momentum(const ash_sheet *s, double p[3])
+{
+    const ash__buf *b = &s->g.buf[s->cur];
+    long double q[3] = {0, 0, 0};
+    int k;
+    for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
+        size_t i = (size_t)s->g.active[k];
+        q[0] += (long double)s->g.mass[i] * b->vx[i];
+        q[1] += (long double)s->g.mass[i] * b->vy[i];
+        q[2] += (long double)s->g.mass[i] * b->vz[i];
+    }
+    p[0] = (double)q[0]; p[1] = (double)q[1]; p[2] = (double)q[2];
+}
+
+ASHDEF void ash_energy(const ash_sheet *s, double *kinetic, double *gravity, double *elastic)
+{
+    const ash__grid *g = &s->g;
+    const ash__buf *b = &g->buf[s->cur];
+    long double ke = 0, pe = 0, ee = 0;
+    int k, d;
+    for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
+        size_t i = (size_t)g->active[k];
+        int lev = g->level[i];
+        double m = g->mass[i];
+        ke += 0.5L * m * ((long double)b->vx[i] * b->vx[i] + (long double)b->vy[i] * b->vy[i] +
+                          (long double)b->vz[i] * b->vz[i]);
+        pe -= (long double)m * (s->desc.gravity[0] * b->x[i] + s->desc.gravity[1] * b->y[i] +
+                                s->desc.gravity[2] * b->z[i]);
+        for (d = 0; d < ASH__DIRS; d++) {
+            double q[6], dx, dy, dz, ext;
+            if (!ash__neighbour(s, b, i, lev, d, q)) continue;
+            dx = q[0] - b->x[i]; dy = q[1] - b->y[i]; dz = q[2] - b->z[i];
+            ext = sqrt(dx * dx + dy * dy + dz * dz) - s->rest[lev][d];
+            ee += 0.25L * s->k[lev] * ext * ext;
+        }
+    }
+    if (kinetic) *kinetic = (double)ke;
+    if (gravity) *gravity = (double)pe;
+    if (elastic) *elastic = (double)ee;
+}
+
+ASHDEF double ash_max_crease_angle(const ash_sheet *s)
+{
+    double worst = 0;
+    int k;
+    for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
+        size_t i = (size_t)s->g.active[k];
+        double a = ash__crease_angle(s, &s->g.buf[s->cur], i, s->g.level[i]);
+        if (a > worst) worst = a;
+    }
+    return worst;
+}
+
+static uint64_t ash__fnv(uint64_t h, const void *p, size_t n)
+{
+    const unsigned char *c = (const unsigned char *)p;
+    size_t k;
+    for (k = 0; k < n; k++) { h ^= c[k]; h *= 1099511628211ull; }
+    return h;
+}
+
+ASHDEF uint64_t ash_state_hash(const ash_sheet *s)
+{
+    const ash__grid *g = &s->g;
+    const ash__buf *b = &g->buf[s->cur];
+    uint64_t h = 1469598103934665603ull;
+    int k, c;
+    for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
+        size_t i = (size_t)g->active[k];
+        int ii, jj, sh = ASH_MAX_LEVEL - g->room;
+        int32_t key[2];
+        uint8_t lev = g->level[i], fl = g->flags[i];
+        ash_real st[7];
+        ash__ij(g, i, &ii, &jj);
+        key[0] = ii << sh; key[1] = jj << sh; /* room-independent coordinates */
+        st[0] = b->x[i]; st[1] = b->y[i]; st[2] = b->z[i];
+        st[3] = b->vx[i]; st[4] = b->vy[i]; st[5] = b->vz[i]; st[6] = g->mass[i];
+        h = ash__fnv(h, key, sizeof key);
+        h = ash__fnv(h, &lev, 1);
+        h = ash__fnv(h, &fl, 1);
+        h = ash__fnv(h, st, sizeof st);
+    }
+    for (c = 0; c < s->nclamps; c++) {
+        h = ash__fnv(h, &s->clamps[c].i0, sizeof(int));
+        h = ash__fnv(h, &s->clamps[c].j0, sizeof(int));
+        h = ash__fnv(h, s->clamps[c].anchor, sizeof s->clamps[c].anchor);
+    }
+    h = ash__fnv(h, &s->time, sizeof s->time);
+    return h;
+}
+
+/* >>mesh ------------------------------------------------------------------------------- */
+
+typedef struct ash__mesh_ctx {
+    int32_t *vid;       /* grid index -> vertex, -1 if none */
+    int nverts, ntris, ncentres;
+    int pass;           /* 0: mark corners, 1: count, 2: emit */
+    ash_mesh *m;
+    int32_t *ring;      /* boundary of one leaf */
+    int ring_cap;
+} ash__mesh_ctx;
+
+/* Collects the vertices on the boundary of leaf (i, j, lev) counter-clockwise from (i, j). */
+static int ash__leaf_ring(ash_sheet *s, ash__mesh_ctx *c, int i, int j, int lev)
+{
+    const ash__grid *g = &s->g;
+    int sp = 1 << (g->room - lev), n = 0, e, t;
+    static const int ex[4] = {1, 0, -1, 0}, ey[4] = {0, 1, 0, -1};
+    int pi = i, pj = j;
+    for (e = 0; e < 4; e++) {
+        for (t = 0; t < sp; t++) {
+            int32_t v = c->vid[ash__idx(g, pi, pj)];
+            if (v >= 0 && n < c->ring_cap) c->ring[n++] = v;
+            pi += ex[e]; pj += ey[e];
+        }
+    }
+    return n;
+}
+
+static void ash__mesh_vertex(ash_sheet *s, ash__mesh_ctx *c, int i, int j, int lev)
+{
+    const ash__grid *g = &s->g;
+    size_t idx = ash__idx(g, i, j);
+    double st[6];
+    int v;
+    if (c->vid[idx] >= 0) return;
+    v = c->nverts++;
+    c->vid[idx] = v;
+    if (c->pass != 2) return;
+    ash__state_at(s, &g->buf[s->cur], i, j, st);
+    c->m->positions[3 * v] = (float)st[0];
+    c->m->positions[3 * v + 1] = (float)st[1];
+    c->m->positions[3 * v + 2] = (float)st[2];
+    c->m->uvs[2 * v] = (float)i / (float)(g->core_w - 1);
+    c->m->uvs[2 * v + 1] = (float)j / (float)(g->core_h - 1);
+    c->m->levels[v] = (uint8_t)(ash__active(g, idx) ? g->level[idx] : lev);
+}
+
+static void ash__mesh_mark(ash_sheet *s, void *ctx, int i, int j, int lev)
+{
+    ash__mesh_ctx *c = (ash__mesh_ctx *)ctx;
+    int sp = 1 << (s->g.room - lev);
+    ash__mesh_vertex(s, c, i, j, lev);
+    ash__mesh_vertex(s, c, i + sp, j, lev);
+    ash__mesh_vertex(s, c, i + sp, j + sp, lev);
+    ash__mesh_vertex(s, c, i, j + sp, lev);
+}
+
+static void ash__mesh_tri(ash__mesh_ctx *c, int a, int b, int d)
+{
+    if (c->pass == 2) {
+        uint32_t *t = c->m->indices + 3 * c->ntris;
+        t[0] = (uint32_t)a; t[1] = (uint32_t)b; t[2] = (uint32_t)d;
+    }
+    c->ntris++;
+}
+
+static void ash__mesh_leaf(ash_sheet *s, void *ctx, int i, int j, int lev)
+{
+    ash__mesh_ctx *c = (ash__mesh_ctx *)ctx;
+    int n = ash__leaf_ring(s, c, i, j, lev), k;
+    if (n == 4) {
+        ash__mesh_tri(c, c->ring[0], c->ring[1], c->ring[2]);
+        ash__mesh_tri(c, c->ring[0], c->ring[2], c->ring[3]);
+        return;
+    }
+    {
+        /* a finer neighbour put points on this leaf's edges: fan around the leaf's centre, a
+           vertex bilinear in the corners, so no vertex sits on another triangle's edge */
+        int ctr = c->nverts + c->ncentres;
+        if (c->pass == 2) {
+            const ash__grid *g = &s->g;
+            int sp = 1 << (g->room - lev), m;
+            int corner[4];
+            corner[0] = c->vid[ash__idx(g, i, j)];
+            corner[1] = c->vid[ash__idx(g, i + sp, j)];
+            corner[2] = c->vid[ash__idx(g, i + sp, j + sp)];
+            corner[3] = c->vid[ash__idx(g, i, j + sp)];
+            for (m = 0; m < 3; m++) {
+                c->m->positions[3 * ctr + m] = 0.25f * (c->m->positions[3 * corner[0] + m] + c->m->positions[3 * corner[1] + m] +
+                                                        c->m->positions[3 * corner[2] + m] + c->m->positions[3 * corner[3] + m]);
+            }
+            c->m->uvs[2 * ctr] = ((float)i + 0.5f * (float)sp) / (float)(g->core_w - 1);
+            c->m->uvs[2 * ctr + 1] = ((float)j + 0.5f * (float)sp) / (float)(g->core_h - 1);
+            c->m->levels[ctr] = (uint8_t)lev;
+        }
+        c->ncentres++;
+        for (k = 0; k < n; k++) ash__mesh_tri(c, ctr, c->ring[k], c->ring[(k + 1) % n]);
+    }
+}
+
+static void ash__mesh_normals(ash_mesh *m)
+{
+    int t, v;
+    memset(m->normals, 0, sizeof(float) * 3 * (size_t)m->vertex_count);
+    for (t = 0; t < m->triangle_count; t++) {
+        const uint32_t *ix = m->indices + 3 * t;
+        const float *a = m->positions + 3 * ix[0], *b = m->positions + 3 * ix[1], *c = m->positions + 3 * ix[2];
+        double e1[3], e2[3], n[3];
+        int k, q;
+        for (k = 0; k < 3; k++) { e1[k] = b[k] - a[k]; e2[k] = c[k] - a[k]; }
+        n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+        n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+        n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+        for (q = 0; q < 3; q++)
+            for (k = 0; k < 3; k++) m->normals[3 * ix[q] + k] += (float)n[k];
+    }
+    for (v = 0; v < m->vertex_count; v++) {
+        float *n = m->normals + 3 * v;
+        double len = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]);
+        if (len > 0) { n[0] = (float)(n[0] / len); n[1] = (float)(n[1] / len); n[2] = (float)(n[2] / len); }
+        else { n[0] = 0; n[1] = 0; n[2] = 1; }
+    }
+}
+
+ASHDEF void ash_mesh_free(const ash_sheet *s, ash_mesh *m)
+{
+    size_t nv, nt;
+    if (!s || !m) return;
+    nv = (size_t)m->vertex_count;
+    nt = (size_t)m->triangle_count;
+    ash__free(&s->al, m->positions, sizeof(float) * 3 * nv);
+    ash__free(&s->al, m->normals, sizeof(float) * 3 * nv);
+    ash__free(&s->al, m->uvs, sizeof(float) * 2 * nv);
+    ash__free(&s->al, m->levels, nv);
+    ash__free(&s->al, m->indices, sizeof(uint32_t) * 3 * nt);
+    memset(m, 0, sizeof *m);
+}
+
+ASHDEF ash_result ash_get_mesh(const ash_sheet *cs, ash_mesh *out)
+{
+    ash_sheet *s = (ash_sheet *)cs; /* the walk helpers take a mutable sheet; nothing is written */
+    ash__mesh_ctx c;
+    size_t k, nodes;
+    int ring_cap;
+    if (!s || !out) return ASH_ERR_NULL;
+    memset(out, 0, sizeof *out);
+    memset(&c, 0, sizeof c);
+    nodes = s->g.nodes;
+    ring_cap = 4 * (1 << s->g.room) + 4;
+    c.vid = (int32_t *)ash__alloc(&s->al, sizeof(int32_t) * nodes);
+    c.ring = (int32_t *)ash__alloc(&s->al, sizeof(int32_t) * (size_t)ring_cap);
+    if (!c.vid || !c.ring) {
+        ash__free(&s->al, c.vid, sizeof(int32_t) * nodes);
+        ash__free(&s->al, c.ring, sizeof(int32_t) * (size_t)ring_cap);
+        return ash__fail(s, ASH_ERR_NOMEM, "ash_get_mesh: out of memory");
+    }
+    c.ring_cap = ring_cap;
+    c.m = out;
+    for (c.pass = 0; c.pass < 3; c.pass += 2) {
+        for (k = 0; k < nodes; k++) c.vid[k] = -1;
+        c.nverts = c.ntris = c.ncentres = 0;
+        ash__walk_leaves(s, &c, ash__mesh_mark);
+        if (c.pass == 0) {
+            int nv = c.nverts;
+            ash__walk_leaves(s, &c, ash__mesh_leaf);
+            out->vertex_count = nv + c.ncentres;
+            out->triangle_count = c.ntris;
+            out->positions = (float *)ash__alloc(&s->al, sizeof(float) * 3 * (size_t)out->vertex_count);
+            out->normals = (float *)ash__alloc(&s->al, sizeof(float) * 3 * (size_t)out->vertex_count);
+            out->uvs = (float *)ash__alloc(&s->al, sizeof(float) * 2 * (size_t)out->vertex_count);
+            out->levels = (uint8_t *)ash__alloc(&s->al, (size_t)out->vertex_count);
+            out->indices = (uint32_t *)ash__alloc(&s->al, sizeof(uint32_t) * 3 * (size_t)out->triangle_count);
+            if (!out->positions || !out->normals || !out->uvs || !out->levels || !out->indices) {
+                ash_mesh_free(s, out);
+                ash__free(&s->al, c.vid, sizeof(int32_t) * nodes);
+                ash__free(&s->al, c.ring, sizeof(int32_t) * (size_t)ring_cap);
+                return ash__fail(s, ASH_ERR_NOMEM, "ash_get_mesh: out of memory");
+            }
+        } else {
+            c.ntris = 0;
+            ash__walk_leaves(s, &c, ash__mesh_leaf);
+        }
+    }
+    ash__mesh_normals(out);
+    ash__free(&s->al, c.vid, sizeof(int32_t) * nodes);
+    ash__free(&s->al, c.ring, sizeof(int32_t) * (size_t)ring_cap);
+    return ASH_OK;
+}
+
+typedef struct ash__cells_ctx { uint8_t *out; int w; } ash__cells_ctx;
+
+static void ash__cells_leaf(ash_sheet *s, void *ctx, int i, int j, int lev)
+{
+    ash__cells_ctx *c = (ash__cells_ctx *)ctx;
+    int sp = 1 << (s->g.room - lev), a, b;
+    for (b = 0; b < sp; b++)
+        for (a = 0; a < sp; a++) c->out[(size_t)(j + b) * (size_t)c->w + (size_t)(i + a)] = (uint8_t)lev;
+}
+
+ASHDEF ash_result ash_get_cell_levels(const ash_sheet *cs, uint8_t *out, size_t cap, int *w, int *h)
+{
+    ash_sheet *s = (ash_sheet *)cs;
+    ash__cells_ctx c;
+    if (!s || !w || !h) return ASH_ERR_NULL;
+    *w = s->g.core_w - 1;
+    *h = s->g.core_h - 1;
+    if (!out) return ASH_OK;
+    if (cap < (size_t)*w * (size_t)*h) return ash__fail(s, ASH_ERR_RANGE, "ash_get_cell_levels: need %d x %d bytes", *w, *h);
+    c.out = out;
+    c.w = *w;
+    ash__walk_leaves(s, &c, ash__cells_leaf);
+    return ASH_OK;
+}
+
+ASHDEF size_t ash_get_springs(const ash_sheet *s, ash_spring *out, size_t cap)
+{
+    const ash__grid *g = &s->g;
+    size_t n = 0;
+    int k, d;
+    for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
+        size_t idx = (size_t)g->active[k];
+        int lev = g->level[idx], i, j, sp = 1 << (g->room - lev);
+        ash__ij(g, idx, &i, &j);
+        for (d = 0; d < ASH__DIRS; d++) {
+            size_t q = (size_t)((ptrdiff_t)idx + s->off[lev][d]);
+            /* a spring between two masses of one level is listed once, from its lower end */
+            if (g->level[q] == ASH__OUTSIDE) continue;
+            if (g->level[q] == lev && (ash__dy[d] < 0 || (ash__dy[d] == 0 && ash__dx[d] < 0))) continue;
+            if (out && n < cap) {
+                out[n].u0 = (float)i / (float)(g->core_w - 1);
+                out[n].v0 = (float)j / (float)(g->core_h - 1);
+                out[n].u1 = (float)(i + ash__dx[d] * sp) / (float)(g->core_w - 1);
+                out[n].v1 = (float)(j + ash__dy[d] * sp) / (float)(g->core_h - 1);
+                out[n].level = (uint8_t)lev;
+            }
+            n++;
+        }
+    }
+    return n;
+}
+
+#endif /* ASH__IMPLEMENTED */
+#endif /* ADAPTIVE_SHEET_IMPLEMENTATION */
+
+/*
+   MIT License
+
+   Copyright (c) 2026 the adaptive_sheet authors
+
+   Permission is hereby granted, free of charge, to any person obtaining a copy of this software
+   and associated documentation files (the "Software"), to deal in the Software without
+   restriction, including without limitation the rights to use, copy, modify, merge, publish,
+   distribute, sublicense, and/or sell copies of the Software, and to permit persons to whom the
+   Software is furnished to do so, subject to the following conditions:
+
+   The above copyright notice and this permission notice shall be included in all copies or
+   substantial portions of the Software.
+
+   THE SOFTWARE IS PROVIDED "AS IS", WITHOUT WARRANTY OF ANY KIND, EXPRESS OR IMPLIED, INCLUDING
+   BUT NOT LIMITED TO THE WARRANTIES OF MERCHANTABILITY, FITNESS FOR A PARTICULAR PURPOSE AND
+   NONINFRINGEMENT. IN NO EVENT SHALL THE AUTHORS OR COPYRIGHT HOLDERS BE LIABLE FOR ANY CLAIM,
+   DAMAGES OR OTHER LIABILITY, WHETHER IN AN ACTION OF CONTRACT, TORT OR OTHERWISE, ARISING FROM,
+   OUT OF OR IN CONNECTION WITH THE SOFTWARE OR THE USE OR OTHER DEALINGS IN THE SOFTWARE.
+*/

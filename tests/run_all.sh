@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Runs every test program and ends with one line "N passed, N failed" over all of them.
+set -u
+B=${1:-build}
+passed=0; failed=0
+check() { # name, command...
+  local name=$1; shift
+  if out=$("$@" 2>&1); then echo "ok   $name"; passed=$((passed+1))
+  else echo "FAIL $name"; echo "$out" | tail -20; failed=$((failed+1)); fi
+}
+count_runner() { # name, binary: adds its own "N passed, N failed"
+  local name=$1; shift
+  local log; log=$(mktemp)
+  "$@" 2>&1 | tee "$log"
+  local line; line=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$log" | tail -1)
+  if [ -z "$line" ]; then echo "FAIL $name: no summary line (crashed?)"; failed=$((failed+1));
+  else set -- $line; passed=$((passed+$1)); failed=$((failed+$3)); fi
+  rm -f "$log"
+}
+check "header compiles and runs as C++" "$B/cpp_check"
+for a in 0 1 2 3; do check "accumulation type ASH_ACCUM=$a" "$B/accum_$a"; done
+check "README embedding example" "$B/embed_example"
+count_runner "unit and physics tests" "$B/run_tests"
+[ -f tests/run_extra.sh ] && . tests/run_extra.sh
+echo "$passed passed, $failed failed"
+[ "$failed" = 0 ]

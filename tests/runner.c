@@ -1,0 +1,58 @@
+/* Runs every registered test (or those whose name contains argv[1]) and ends with the line
+   "N passed, N failed". */
+#include "test.h"
+#include <stdarg.h>
+#include <string.h>
+#include <stdlib.h>
+#include <time.h>
+
+#define MAX_TESTS 512
+static struct { const char *name; test_fn fn; } tests[MAX_TESTS];
+static int ntests;
+int test_current_failed;
+static const char *current;
+
+void test_register(const char *name, test_fn fn)
+{
+    if (ntests < MAX_TESTS) { tests[ntests].name = name; tests[ntests].fn = fn; ntests++; }
+}
+void test_failed(const char *file, int line, const char *what)
+{
+    printf("  FAIL %s (%s:%d): %s\n", current, file, line, what);
+    test_current_failed = 1;
+}
+void test_note(const char *fmt, ...)
+{
+    va_list ap;
+    printf("  note %s: ", current);
+    va_start(ap, fmt);
+    vprintf(fmt, ap);
+    va_end(ap);
+    printf("\n");
+}
+
+#define SUITES(X) X(core) X(physics) X(refine) X(errors)
+#define DECLARE(n) void suite_##n(void);
+SUITES(DECLARE)
+
+int main(int argc, char **argv)
+{
+    int i, passed = 0, failed = 0;
+#define CALL(n) suite_##n();
+    SUITES(CALL)
+    for (i = 0; i < ntests; i++) {
+        clock_t c0;
+        if (argc > 1 && !strstr(tests[i].name, argv[1])) continue;
+        current = tests[i].name;
+        test_current_failed = 0;
+        c0 = clock();
+        tests[i].fn();
+        if (test_current_failed) failed++;
+        else passed++;
+        printf("%s %s (%.2f s)\n", test_current_failed ? "FAIL" : "ok  ", tests[i].name,
+               (double)(clock() - c0) / CLOCKS_PER_SEC);
+        fflush(stdout);
+    }
+    printf("%d passed, %d failed\n", passed, failed);
+    return failed ? 1 : 0;
+}

@@ -1,0 +1,26 @@
+/* A plain C test runner: tests register themselves; ENSURE fails the running test. */
+#ifndef ASH_TEST_H
+#define ASH_TEST_H
+#include <stdio.h>
+#include <math.h>
+
+typedef void (*test_fn)(void);
+void test_register(const char *name, test_fn fn);
+void test_failed(const char *file, int line, const char *what);
+/* Prints a measured number under the test's name (the closing notes quote these). */
+void test_note(const char *fmt, ...);
+extern int test_current_failed;
+
+#define ENSURE(c) do { if (!(c)) { test_failed(__FILE__, __LINE__, #c); return; } } while (0)
+#define ENSURE_MSG(c, ...) do { if (!(c)) { char m_[512]; snprintf(m_, sizeof m_, __VA_ARGS__); \
+    test_failed(__FILE__, __LINE__, m_); return; } } while (0)
+#define ENSURE_NEAR(a, b, tol) do { double a_ = (a), b_ = (b); if (!(fabs(a_ - b_) <= (tol))) { \
+    char m_[512]; snprintf(m_, sizeof m_, "%s = %.17g, %s = %.17g, |diff| > %g", #a, a_, #b, b_, (double)(tol)); \
+    test_failed(__FILE__, __LINE__, m_); return; } } while (0)
+#define ENSURE_OK(expr) do { int r_ = (int)(expr); if (r_ != 0) { char m_[256]; \
+    snprintf(m_, sizeof m_, "%s returned %d", #expr, r_); test_failed(__FILE__, __LINE__, m_); return; } } while (0)
+
+/* Each test file defines one registration function, listed in runner.c. */
+#define TEST_SUITE(name) void suite_##name(void)
+#define TEST(fn) test_register(#fn, fn)
+#endif

@@ -1,0 +1,2 @@
+#include "test.h"
+TEST_SUITE(errors) {}
