@@ -187,8 +187,9 @@ enum { ASH_LOG_ERROR = 0, ASH_LOG_WARN = 1, ASH_LOG_INFO = 2 };
 typedef void (*ash_log_fn)(void *user, int level, const char *message);
 
 /* External force on a point (newtons), called for each mass on each of its sub-steps.
-   u, v: material coordinates in [0,1]; pos, vel: its state; t: time of the sub-step. */
-typedef void (*ash_force_fn)(void *user, double u, double v, const double pos[3],
+   u, v: material coordinates in [0,1]; mass: the point's mass (kg; under the consistent rule
+   mass / (desc.mass / area) is the area it stands for); pos, vel: its state; t: time. */
+typedef void (*ash_force_fn)(void *user, double u, double v, double mass, const double pos[3],
                              const double vel[3], double t, double force_out[3]);
 
 /* Prescribed path of a clamped point: its position at time t (seconds since create). */
@@ -205,6 +206,7 @@ typedef struct ash_desc {
     double stiffness;           /* level-0 spring constant k, N/m                  (100)    */
     double damping;             /* level-0 dashpot c along each spring, N s/m      (0.2)    */
     double gravity[3];          /* m/s^2                                        (0,0,-9.81) */
+    double drag;                /* air drag per unit mass, force -drag m v, 1/s    (0)      */
     double time_step;           /* T, s                                            (1/60)   */
     int substeps;               /* level-0 sub-steps per step; 0: the smallest count that
                                    satisfies the stability bound                   (0)      */
@@ -979,9 +981,9 @@ static int ash__accel(const ash_sheet *s, const ash__buf *b, size_t idx, int lev
         ASH__ACC_ADD(fx, f * dx); ASH__ACC_ADD(fy, f * dy); ASH__ACC_ADD(fz, f * dz);
         n++;
     }
-    ASH__ACC_ADD(fx, m * s->desc.gravity[0]);
-    ASH__ACC_ADD(fy, m * s->desc.gravity[1]);
-    ASH__ACC_ADD(fz, m * s->desc.gravity[2]);
+    ASH__ACC_ADD(fx, m * (s->desc.gravity[0] - s->desc.drag * pvx));
+    ASH__ACC_ADD(fy, m * (s->desc.gravity[1] - s->desc.drag * pvy));
+    ASH__ACC_ADD(fz, m * (s->desc.gravity[2] - s->desc.drag * pvz));
     if (s->desc.force) {
         double pos[3], vel[3], fe[3] = {0, 0, 0}, u, v;
         int i, j;
@@ -989,7 +991,7 @@ static int ash__accel(const ash_sheet *s, const ash__buf *b, size_t idx, int lev
         u = (double)i / (double)(g->core_w - 1);
         v = (double)j / (double)(g->core_h - 1);
         pos[0] = px; pos[1] = py; pos[2] = pz; vel[0] = pvx; vel[1] = pvy; vel[2] = pvz;
-        s->desc.force(s->desc.force_user, u, v, pos, vel, t, fe);
+        s->desc.force(s->desc.force_user, u, v, m, pos, vel, t, fe);
         ASH__ACC_ADD(fx, fe[0]); ASH__ACC_ADD(fy, fe[1]); ASH__ACC_ADD(fz, fe[2]);
     }
     a[0] = ASH__ACC_GET(fx) * im;
@@ -1664,6 +1666,7 @@ static int ash__stable_at(const ash_desc *d, double dt0)
         }
         w2 = 2.0 * ksum / m;
         tau = d->damping / d->stiffness * (d->rule == ASH_RULE_PAPER ? 1.0 : ldexp(1.0, -l));
+        if (!(d->drag * dt < 1.0)) return 0; /* drag alone: |1 - drag dt| < 1, with margin */
         if (d->integrator == ASH_EXPLICIT_EULER) {
             if (!(dt < tau) || !(w2 * dt * (2.0 * tau - dt) < 4.0)) return 0;
         } else if (!(w2 * dt * (dt + 2.0 * tau) < 4.0)) {
@@ -1699,8 +1702,8 @@ static ash_result ash__validate_desc(const ash_desc *d, char *err, size_t errn)
     scalars[0] = d->size_x; scalars[1] = d->size_y; scalars[2] = d->mass;
     scalars[3] = d->stiffness; scalars[4] = d->damping; scalars[5] = d->time_step;
     scalars[6] = d->split_angle; scalars[7] = d->split_angle_step; scalars[8] = d->thickness;
-    scalars[9] = 0;
-    for (k = 0; k < 9; k++)
+    scalars[9] = d->drag;
+    for (k = 0; k < 10; k++)
         ASH__CHECK(ash__finite(scalars[k]), ASH_ERR_NOT_FINITE, "desc: a scalar parameter is NaN or infinite (index %d)", k);
     ASH__CHECK(ash__finite3(d->origin) && ash__finite3(d->axis_u) && ash__finite3(d->axis_v) &&
                ash__finite3(d->gravity), ASH_ERR_NOT_FINITE, "desc: origin, axes or gravity is NaN or infinite");
@@ -1710,6 +1713,7 @@ static ash_result ash__validate_desc(const ash_desc *d, char *err, size_t errn)
     ASH__CHECK(d->mass > 0, ASH_ERR_RANGE, "desc: mass must be > 0 kg (got %g)", d->mass);
     ASH__CHECK(d->stiffness > 0, ASH_ERR_RANGE, "desc: stiffness must be > 0 N/m (got %g)", d->stiffness);
     ASH__CHECK(d->damping >= 0, ASH_ERR_RANGE, "desc: damping must be >= 0 N s/m (got %g)", d->damping);
+    ASH__CHECK(d->drag >= 0, ASH_ERR_RANGE, "desc: drag must be >= 0 1/s (got %g)", d->drag);
     ASH__CHECK(d->time_step > 0, ASH_ERR_RANGE, "desc: time_step must be > 0 s (got %g)", d->time_step);
     ASH__CHECK(d->substeps >= 0 && d->substeps <= 1000000, ASH_ERR_RANGE, "desc: substeps must be in 0..1000000");
     ASH__CHECK(d->split_angle >= 0 && d->split_angle_step >= 0, ASH_ERR_RANGE, "desc: split angles must be >= 0 degrees");

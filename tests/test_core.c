@@ -142,6 +142,149 @@ static void levels_and_lists_after_refinement(void)
     ash_destroy(s);
 }
 
+
+/* Figure 3: one refinement of the centre of a 5 x 5 sheet creates exactly 8 level-1 masses at
+   the midpoints around it, with doubled stiffness and halved rest lengths (paper rule), and the
+   springs the border rules promise. */
+static void figure3_single_refinement(void)
+{
+    ash_desc d = ash_desc_default();
+    ash_sheet *s;
+    ash__grid *g;
+    ash_spring sp[400];
+    size_t ns, k;
+    int per_level[2] = {0, 0}, di;
+    d.nx = d.ny = 5;
+    ENSURE_OK(ash_create(&d, &s));
+    g = &s->g;
+    ENSURE_OK(ash_refine_region(s, 0.5, 0.5, 0.5, 0.5, 1));
+    ENSURE(s->level_start[ASH_MAX_LEVEL + 1] == 33);
+    ENSURE(g->level[ash__idx(g, 8, 8)] == 1);
+    for (di = 0; di < 8; di++) {
+        size_t q = ash__idx(g, 8 + 2 * ash__dx[di], 8 + 2 * ash__dy[di]);
+        double e[6];
+        ENSURE(g->level[q] == 1);
+        /* the new mass sits at the midpoint (or cell centre) of the flat level-0 sheet */
+        ENSURE_NEAR(g->buf[s->cur].x[q], (8 + 2 * ash__dx[di]) / 16.0, 1e-15);
+        ENSURE_NEAR(g->buf[s->cur].y[q], (8 + 2 * ash__dy[di]) / 16.0, 1e-15);
+        ash__state_at(s, &g->buf[s->cur], 8 + 4 * ash__dx[di], 8 + 4 * ash__dy[di], e);
+        ENSURE_NEAR(e[0], (8 + 4 * ash__dx[di]) / 16.0, 1e-15);
+    }
+    ENSURE(s->k[1] == 2 * d.stiffness && s->c[1] == 2 * d.damping);
+    ENSURE(s->rest[1][0] == s->hx / 2 && s->rest[1][2] == s->hy / 2);
+    ENSURE_NEAR(s->rest[1][4], sqrt(s->hx * s->hx + s->hy * s->hy) / 2, 1e-15);
+    ns = ash_get_springs(s, sp, 400);
+    for (k = 0; k < ns; k++) per_level[sp[k].level]++;
+    /* level 1: 20 among the 3 x 3 block + 32 from it to the ring of 16 lattice points;
+       level 0: the 64 springs among the 24 level-0 masses + 8 from them to the centre */
+    test_note("springs: %d at level 1, %d at level 0", per_level[1], per_level[0]);
+    ENSURE(per_level[1] == 52 && per_level[0] == 72);
+    ash_destroy(s);
+}
+
+/* Regeneration copies every value bit for bit: room 2 -> 3 changes no position, velocity, mass
+   or level, and the state hash does not change. */
+static void regeneration_preserves_every_bit(void)
+{
+    ash_desc d = ash_desc_default();
+    ash_sheet *s;
+    int k, n, i, j;
+    uint64_t h0;
+    ash_real *before;
+    uint8_t *lev;
+    ENSURE_OK(ash_create(&d, &s));
+    ash_clamp(s, 0, 9, NULL, NULL);
+    ash_clamp(s, 9, 9, NULL, NULL);
+    for (k = 0; k < 40; k++) ENSURE_OK(ash_step(s));
+    ENSURE_OK(ash_refine_region(s, 0.3, 0.3, 0.6, 0.6, 2));
+    ENSURE(s->g.room == 2);
+    n = s->level_start[ASH_MAX_LEVEL + 1];
+    before = (ash_real *)malloc(sizeof(ash_real) * 7 * (size_t)n);
+    lev = (uint8_t *)malloc((size_t)n);
+    for (k = 0; k < n; k++) {
+        size_t q = (size_t)s->g.active[k];
+        const ash__buf *b = &s->g.buf[s->cur];
+        before[7 * k] = b->x[q]; before[7 * k + 1] = b->y[q]; before[7 * k + 2] = b->z[q];
+        before[7 * k + 3] = b->vx[q]; before[7 * k + 4] = b->vy[q]; before[7 * k + 5] = b->vz[q];
+        before[7 * k + 6] = s->g.mass[q];
+        lev[k] = s->g.level[q];
+    }
+    h0 = ash_state_hash(s);
+    ENSURE_OK(ash__regenerate(s, NULL));
+    ENSURE(s->g.room == 3 && s->level_start[ASH_MAX_LEVEL + 1] == n);
+    ENSURE(ash_state_hash(s) == h0);
+    for (k = 0; k < n; k++) {
+        size_t q = (size_t)s->g.active[k];
+        const ash__buf *b = &s->g.buf[s->cur];
+        ash_real now[7];
+        now[0] = b->x[q]; now[1] = b->y[q]; now[2] = b->z[q];
+        now[3] = b->vx[q]; now[4] = b->vy[q]; now[5] = b->vz[q]; now[6] = s->g.mass[q];
+        ENSURE(memcmp(now, before + 7 * k, sizeof now) == 0);
+        ENSURE(s->g.level[q] == lev[k]);
+        ash__ij(&s->g, q, &i, &j);
+        ENSURE(i % 2 == 0 && j % 2 == 0);
+    }
+    free(before);
+    free(lev);
+    /* and the sheet keeps stepping */
+    for (k = 0; k < 5; k++) ENSURE_OK(ash_step(s));
+    ash_destroy(s);
+}
+
+/* Border rules: a coarse mass next to a refined patch feels exactly the springs it felt before
+   (its own lattice), and a flat sheet at rest with refined patches feels no force anywhere. */
+static void border_rules(void)
+{
+    int rule;
+    for (rule = 0; rule < 2; rule++) {
+        ash_desc d = ash_desc_default();
+        ash_sheet *s;
+        size_t c;
+        double a0[3], a1[3], m0, m1, vmax = 0;
+        ash_view v;
+        int k;
+        d.gravity[2] = 0;
+        d.rule = (ash_rule)rule;
+        ENSURE_OK(ash_create(&d, &s));
+        /* perturb so the coarse neighbour's springs are not all at rest */
+        v = ash_get_view(s);
+        for (k = 0; k < v.count; k++) {
+            double p[3];
+            p[0] = v.x[v.index[k]]; p[1] = v.y[v.index[k]]; p[2] = 0.01 * sin(3.0 * k);
+            ash_set_point(s, k, p, NULL);
+        }
+        c = ash__idx(&s->g, 5 << s->g.room, 4 << s->g.room); /* the neighbour of (4,4) */
+        ash__accel(s, &s->g.buf[s->cur], c, 0, 0.0, a0);
+        m0 = s->g.mass[c];
+        ENSURE_OK(ash_refine_region(s, 4 / 9.0, 4 / 9.0, 4 / 9.0, 4 / 9.0, 2));
+        c = ash__idx(&s->g, 5 << s->g.room, 4 << s->g.room);
+        ash__accel(s, &s->g.buf[s->cur], c, 0, 0.0, a1);
+        m1 = s->g.mass[c];
+        if (rule == 0) {
+            ENSURE(a0[0] == a1[0] && a0[1] == a1[1] && a0[2] == a1[2]);
+        } else {
+            /* the consistent rule re-lumps this mass: the force it feels is the same */
+            for (k = 0; k < 3; k++) ENSURE_NEAR(a0[k] * m0, a1[k] * m1, 1e-12 * (fabs(a0[k] * m0) + 1e-12));
+        }
+        ash_destroy(s);
+        /* flat and at rest: no spurious forces at any border */
+        ENSURE_OK(ash_create(&d, &s));
+        ENSURE_OK(ash_refine_region(s, 0.2, 0.2, 0.4, 0.7, 3));
+        ENSURE_OK(ash_refine_region(s, 0.7, 0.1, 0.7, 0.1, 2));
+        for (k = 0; k < 3; k++) ENSURE_OK(ash_step(s));
+        v = ash_get_view(s);
+        for (k = 0; k < v.count; k++) {
+            size_t q = (size_t)v.index[k];
+            double sp = fabs(v.vx[q]) + fabs(v.vy[q]) + fabs(v.vz[q]);
+            if (sp > vmax) vmax = sp;
+        }
+        test_note("%s rule: largest speed of a flat refined sheet at rest after 3 steps %.3g m/s", rule ? "consistent" : "paper", vmax);
+        ENSURE(vmax < 1e-10); /* rounding of rest lengths against positions only */
+        ENSURE(ash_get_stats(s).refinements_sum == 0);
+        ash_destroy(s);
+    }
+}
+
 TEST_SUITE(core)
 {
     TEST(grid_indexing_round_trips);
@@ -149,4 +292,7 @@ TEST_SUITE(core)
     TEST(tree_insert_remove_inorder);
     TEST(tree_depth_is_logarithmic);
     TEST(levels_and_lists_after_refinement);
+    TEST(figure3_single_refinement);
+    TEST(regeneration_preserves_every_bit);
+    TEST(border_rules);
 }
