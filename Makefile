@@ -48,7 +48,7 @@ $(BUILD)/accum_%: tests/accum_check.c adaptive_sheet.h | $(BUILD)
 $(BUILD)/embed_example: examples/embed.c adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) $< -o $@ $(LDLIBS)
 
-check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example
+check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check
 
 test: deps
 	@$(MAKE) --no-print-directory check-build $(BUILD)/run_tests
@@ -66,3 +66,6 @@ uninstall:
 
 clean:
 	rm -rf $(BUILD)
+
+# The renderer (render/) and its tests: OSMesa + libpng.
+-include render/render.mk

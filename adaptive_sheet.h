@@ -383,6 +383,82 @@ ASHDEF size_t ash_get_springs(const ash_sheet *sheet, ash_spring *out, size_t ca
    Euler with no damping). */
 ASHDEF double ash_stable_substep(const ash_desc *desc);
 
+/* ---- collisions (Section 5) ---- */
+
+/* Convex pieces. Each has its own frame inside its body: center, and rotation (row-major
+   3x3, shape axes in body coordinates; all zero means identity). Capsules and cylinders run
+   along the shape's z axis; a plane's normal is its z axis (the solid side is -z). */
+typedef enum ash_shape_type {
+    ASH_SHAPE_SPHERE = 0, ASH_SHAPE_BOX, ASH_SHAPE_CAPSULE, ASH_SHAPE_CYLINDER, ASH_SHAPE_PLANE,
+    ASH_SHAPE_HULL /* convex hull of points, collided through libccd (ASH_USE_CCD) */
+} ash_shape_type;
+
+typedef struct ash_shape {
+    ash_shape_type type;
+    double center[3];        /* m, in the body frame */
+    double rotation[9];
+    double radius;           /* sphere, capsule, cylinder, m */
+    double half_extents[3];  /* box, m */
+    double half_height;      /* capsule and cylinder: half the length of the axis, m */
+    const double *points;    /* hull: point_count x 3, shape frame; copied by ash_add_body */
+    int point_count;
+    const uint32_t *faces;   /* hull, optional: face_count triangles (3 indices) for drawing */
+    int face_count;
+} ash_shape;
+
+/* Pose of a kinematic body at time t: position (m) and orientation quaternion (w, x, y, z). */
+typedef void (*ash_body_path_fn)(void *user, double t, double pos[3], double quat[4]);
+
+/* A body: a compound of convex shapes. Static (no path, not dynamic), kinematic (path), or a
+   dynamic rigid body that the sheet pushes back (two-way coupling, Section 5). */
+typedef struct ash_body_desc {
+    const ash_shape *shapes;
+    int shape_count;
+    double position[3];       /* m */
+    double orientation[4];    /* unit quaternion w, x, y, z; all zero means identity */
+    double velocity[3];       /* dynamic bodies: initial, m/s */
+    double angular_velocity[3]; /* dynamic bodies: initial, world frame, rad/s */
+    int dynamic;              /* 1: rigid body with mass and inertia */
+    double mass;              /* dynamic: kg */
+    double inertia[3];        /* dynamic: principal moments in the body frame, kg m^2 */
+    int use_gravity;          /* dynamic: 1 to fall with the sheet's gravity */
+    ash_body_path_fn path;    /* kinematic: pose over time (NULL: static or dynamic) */
+    void *path_user;
+    double friction_static;   /* Coulomb coefficient: a contact sticks while |vt| <= mu_s dvn */
+    double friction_kinetic;  /* Coulomb coefficient while sliding */
+    double restitution;       /* 0 (inelastic) .. 1: fraction of normal approach speed returned */
+} ash_body_desc;
+
+/* A static body with no shapes, friction 0.5 / 0.4, restitution 0. */
+ASHDEF ash_body_desc ash_body_desc_default(void);
+
+/* Adds a body; *id (may be NULL) receives its index. Shapes and hull points are copied.
+   Errors: NULL, NOT_FINITE, RANGE (bad sizes, non-unit quaternion, negative mass or inertia,
+   friction or restitution out of range), UNAVAILABLE (a hull without ASH_USE_CCD), NOMEM. */
+ASHDEF ash_result ash_add_body(ash_sheet *sheet, const ash_body_desc *desc, int *id);
+
+/* Number of bodies. */
+ASHDEF int ash_body_count(const ash_sheet *sheet);
+
+/* Current pose and velocities of body id (any argument but sheet may be NULL). */
+ASHDEF ash_result ash_get_body(const ash_sheet *sheet, int id, double pos[3], double quat[4],
+                               double vel[3], double angvel[3]);
+
+/* World-space triangles of body id's shapes (boxes, hulls as their support polygons, round
+   shapes tessellated with `segments` around), for drawing: returns the triangle count, writes
+   at most cap triangles (9 floats each) into tris (may be NULL to count). */
+ASHDEF int ash_body_triangles(const ash_sheet *sheet, int id, int segments, float *tris, int cap);
+
+/* Deepest penetration of any active point (a sphere of desc.thickness) into any body, m (0 if
+   none). Tests use it to check that nothing is inside an obstacle. */
+ASHDEF double ash_max_penetration(const ash_sheet *sheet);
+
+/* Options for contact-driven refinement: refine leaf cells within `distance` (m) of a thin
+   feature of an obstacle (pole tips, box and hull vertices and edges, cylinder rims), beside
+   the paper's crease test, so that coarse regions meet thin features with fine masses.
+   0 turns it off (the default). */
+ASHDEF ash_result ash_set_feature_refinement(ash_sheet *sheet, double distance);
+
 #ifdef __cplusplus
 }
 #endif
@@ -454,6 +530,7 @@ static void ash__neumaier(ash__acc *a, double x)
 #define ASH__INACTIVE 0xFFu
 #define ASH__OUTSIDE 0xFEu
 #define ASH__FLAG_CLAMPED 1u
+#define ASH__FLAG_LOGGED 2u /* its level at the start of the call is in the undo log */
 #define ASH__PI 3.14159265358979323846
 
 enum { ASH__DIRS = 8 };
@@ -498,13 +575,19 @@ typedef struct ash__grid {
     size_t nodes;            /* stride * rows, including the padding */
     size_t core_nodes;       /* core_w * core_h */
     uint8_t *level, *flags, *mark;
-    ash_real *mass, *inv_mass, *mass_old;
+    ash_real *mass, *inv_mass, *mass_old, *area; /* area: lumped share of the sheet, m^2 */
     ash__buf buf[2];
     int32_t *t_key, *t_left, *t_right, *t_stack; /* treap of active points */
     int32_t t_root, t_free, t_count, t_high; /* t_free: -1 or head of the free chain */
     int32_t *active, *by_level, *work, *work2;
     ash__undo *undo;
     size_t undo_cap;
+    int32_t *leaf;           /* leaf cells (i, j, level), built on demand for feature tests */
+    float *leaf_box;         /* their bounds at the end of the current sub-step */
+    int nleaf, leaf_valid;
+    int32_t *hash_start, *hash_items; /* uniform grid over leaf bounds: cell -> leaves */
+    int hash_dim[3], hash_items_n;
+    double hash_lo[3], hash_cell;
     void *block;             /* one allocation holds every array above */
     size_t block_size;
 } ash__grid;
@@ -531,8 +614,13 @@ struct ash_sheet {
     int nclamps, clamp_cap;
     double time;
     ash_stats stats;
+    struct ash__body *bodies;
+    int nbodies, bodies_cap;
+    double feature_distance;
     char err[256];
 };
+
+static void ash__bodies_snapshot(ash_sheet *s, int restore);
 
 static void *ash__alloc(const ash_allocator *al, size_t size)
 {
@@ -618,10 +706,10 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
 {
     size_t n = g->nodes, c = g->core_nodes, off = 0, nbuf = explicit_pending ? 9u : 6u;
     size_t reals = sizeof(ash_real) * n, ints = sizeof(int32_t) * c;
-    size_t sizes[32], count = 0, k;
+    size_t sizes[40], count = 0, k;
     unsigned char *base;
-    double total_d = (double)n * (3.0 + 3.0 * sizeof(ash_real) + 2.0 * nbuf * sizeof(ash_real)) +
-                     (double)c * (8.0 * sizeof(int32_t) + sizeof(ash__undo)) + 64.0 * 32;
+    double total_d = (double)n * (3.0 + 4.0 * sizeof(ash_real) + 2.0 * nbuf * sizeof(ash_real)) +
+                     (double)c * (31.0 * sizeof(int32_t) + 6.0 * sizeof(float) + sizeof(ash__undo)) + 64.0 * 40;
     if (total_d > (double)((size_t)-1) / 2) return ASH_ERR_SIZE;
     sizes[count++] = n;                 /* level */
     sizes[count++] = n;                 /* flags */
@@ -629,9 +717,14 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     sizes[count++] = reals;             /* mass */
     sizes[count++] = reals;             /* inv_mass */
     sizes[count++] = reals;             /* mass_old */
+    sizes[count++] = reals;             /* area */
     for (k = 0; k < 2 * nbuf; k++) sizes[count++] = reals;
     for (k = 0; k < 8; k++) sizes[count++] = ints; /* treap x4, active, by_level, work x2 */
     sizes[count++] = sizeof(ash__undo) * c;
+    sizes[count++] = sizeof(int32_t) * 3 * c;
+    sizes[count++] = sizeof(float) * 6 * c;
+    sizes[count++] = sizeof(int32_t) * (4 * c + 2); /* hash cells */
+    sizes[count++] = sizeof(int32_t) * 16 * c;      /* hash items */
     g->block_size = 0;
     for (k = 0; k < count; k++) g->block_size += (sizes[k] + 63u) & ~(size_t)63u;
     g->block = ash__alloc(al, g->block_size);
@@ -645,6 +738,7 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     ASH__CARVE(g->mass, ash_real);
     ASH__CARVE(g->inv_mass, ash_real);
     ASH__CARVE(g->mass_old, ash_real);
+    ASH__CARVE(g->area, ash_real);
     {
         int b;
         for (b = 0; b < 2; b++) {
@@ -667,7 +761,13 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     ASH__CARVE(g->work, int32_t);
     ASH__CARVE(g->work2, int32_t);
     ASH__CARVE(g->undo, ash__undo);
+    ASH__CARVE(g->leaf, int32_t);
+    ASH__CARVE(g->leaf_box, float);
+    ASH__CARVE(g->hash_start, int32_t);
+    ASH__CARVE(g->hash_items, int32_t);
 #undef ASH__CARVE
+    g->nleaf = 0;
+    g->leaf_valid = 0;
     g->undo_cap = c;
     memset(g->level, ASH__OUTSIDE, n);
     memset(g->flags, 0, n);
@@ -874,6 +974,7 @@ static void ash__rebuild_lists(ash_sheet *s)
 {
     ash__grid *g = &s->g;
     int n = ash__tree_inorder(g, g->active), k, l, counts[ASH_MAX_LEVEL + 2];
+    g->leaf_valid = 0;
     memset(counts, 0, sizeof counts);
     for (k = 0; k < n; k++) counts[g->level[g->active[k]]]++;
     s->level_start[0] = 0;
@@ -1117,12 +1218,29 @@ static double ash__crease_angle(const ash_sheet *s, const ash__buf *b, size_t id
     return worst;
 }
 
+/* Records a node's level before its first change in this call: each node at most once, so the
+   log never outgrows the grid. */
 static void ash__log_undo(ash_sheet *s, int i, int j, uint8_t old_level)
 {
     ash__undo *u;
+    size_t idx = ash__idx(&s->g, i, j);
+    if (s->g.flags[idx] & ASH__FLAG_LOGGED) return;
+    s->g.flags[idx] |= ASH__FLAG_LOGGED;
     ASH_ASSERT(s->undo_n < s->g.undo_cap);
     u = &s->g.undo[s->undo_n++];
     u->i = i; u->j = j; u->room = (uint8_t)s->g.room; u->old_level = old_level;
+}
+
+/* Ends a call's undo log: the logged flags are cleared for the next call. */
+static void ash__clear_undo(ash_sheet *s)
+{
+    size_t k;
+    for (k = 0; k < s->undo_n; k++) {
+        const ash__undo *u = &s->g.undo[k];
+        int sh = s->g.room - u->room;
+        s->g.flags[ash__idx(&s->g, u->i << sh, u->j << sh)] &= (uint8_t)~ASH__FLAG_LOGGED;
+    }
+    s->undo_n = 0;
 }
 
 /* Points where a refinement's cost is recorded for the caller's re-run set. */
@@ -1168,6 +1286,7 @@ static ash_result ash__regenerate(ash_sheet *s, ash__batch *bt)
         ng.mass[n] = og->mass[o];
         ng.inv_mass[n] = og->inv_mass[o];
         ng.mass_old[n] = og->mass_old[o];
+        ng.area[n] = og->area[o];
         for (b = 0; b < 2; b++) {
             const ash__buf *ob = &og->buf[b];
             ash__buf *nb = &ng.buf[b];
@@ -1287,7 +1406,7 @@ static void ash__spread(ash_sheet *s, int i, int j, double w)
     ash__grid *g = &s->g;
     size_t idx = ash__idx(g, i, j);
     int t, k, sp;
-    if (ash__active(g, idx)) { g->mass[idx] += w; return; }
+    if (ash__active(g, idx)) { g->area[idx] += w; return; }
     t = ash__ctz(i, g->room);
     k = ash__ctz(j, g->room);
     if (k < t) t = k;
@@ -1305,7 +1424,7 @@ static void ash__spread(ash_sheet *s, int i, int j, double w)
 static void ash__lump_leaf(ash_sheet *s, void *ctx, int i, int j, int lev)
 {
     int sp = 1 << (s->g.room - lev);
-    double w = s->density * s->hx * s->hy * ldexp(1.0, -2 * lev) * 0.25;
+    double w = s->hx * s->hy * ldexp(1.0, -2 * lev) * 0.25;
     (void)ctx;
     ash__spread(s, i, j, w);
     ash__spread(s, i + sp, j, w);
@@ -1313,23 +1432,19 @@ static void ash__lump_leaf(ash_sheet *s, void *ctx, int i, int j, int lev)
     ash__spread(s, i, j + sp, w);
 }
 
-/* Masses of every active point under the sheet's rule. */
+/* Lumped areas of every active point, and masses under the sheet's rule: the paper's equal
+   particles, or density x area. Both rules keep the areas: Section 5 needs the unrefined mass
+   of a touching region, density x its area. */
 static void ash__compute_masses(ash_sheet *s)
 {
     ash__grid *g = &s->g;
     int k, n = s->level_start[ASH_MAX_LEVEL + 1];
-    if (s->desc.rule == ASH_RULE_PAPER) {
-        for (k = 0; k < n; k++) {
-            g->mass[g->active[k]] = s->particle_mass;
-            g->inv_mass[g->active[k]] = 1.0 / s->particle_mass;
-        }
-        return;
-    }
-    for (k = 0; k < n; k++) g->mass[g->active[k]] = 0;
+    for (k = 0; k < n; k++) g->area[g->active[k]] = 0;
     ash__walk_leaves(s, NULL, ash__lump_leaf);
     for (k = 0; k < n; k++) {
         size_t i = (size_t)g->active[k];
-        ASH_ASSERT(g->mass[i] > 0);
+        ASH_ASSERT(g->area[i] > 0);
+        g->mass[i] = s->desc.rule == ASH_RULE_PAPER ? s->particle_mass : s->density * g->area[i];
         g->inv_mass[i] = 1.0 / g->mass[i];
     }
 }
@@ -1409,6 +1524,7 @@ static ash_result ash__snapshot(ash_sheet *s)
     s->snap_finest = s->finest;
     s->snap_time = s->time;
     s->undo_n = 0;
+    ash__bodies_snapshot(s, 0);
     return ASH_OK;
 }
 
@@ -1425,6 +1541,7 @@ static void ash__rollback(ash_sheet *s)
         size_t idx = ash__idx(g, u->i << sh, u->j << sh);
         if (u->old_level == ASH__INACTIVE) ash__tree_remove(g, (int32_t)idx);
         g->level[idx] = u->old_level;
+        g->flags[idx] &= (uint8_t)~ASH__FLAG_LOGGED;
     }
     memset(g->mark, 0, g->nodes);
     b = &g->buf[s->cur];
@@ -1439,15 +1556,1209 @@ static void ash__rollback(ash_sheet *s)
     s->time = s->snap_time;
     ash__rebuild_lists(s);
     ash__compute_masses(s);
+    ash__bodies_snapshot(s, 1);
+}
+
+/* >>collide ---------------------------------------------------------------------------- */
+
+/* Collision (Section 5). Points are spheres of radius desc.thickness. Primitive shapes use
+   closed-form signed distances (exact and ~50x cheaper than a GJK/EPA query); hulls go through
+   libccd's EPA, whose answers are not trusted: a non-finite or non-unit direction or depth is
+   "no contact". A broad phase (the sheet's bounds against each body's bounds) means a scene
+   pays only for bodies near the sheet. Thin features (pole tips, rims, box edges) are also
+   tested against the sheet's triangles, so a pole between two particles cannot slip through. */
+
+typedef struct ash__shape {
+    ash_shape_type type;
+    double c[3], R[9], r, he[3], hh;
+    double *pts;
+    int npts;
+    uint32_t *faces;
+    int nfaces;
+    double wc[3], wR[9], box[6]; /* world frame at the current end-of-sub-step pose */
+} ash__shape;
+
+typedef struct ash__bstate { double pos[3], q[4], vel[3], w[3]; } ash__bstate;
+
+struct ash__body {
+    ash__shape *shapes;
+    int nshapes;
+    ash__bstate a, b, snap;      /* sub-step start, end, and call snapshot */
+    double R[9], box[6];         /* rotation and bounds at b */
+    int dynamic, use_gravity;
+    double mass, inertia[3];
+    ash_body_path_fn path;
+    void *path_user;
+    double mus, muk, e;
+    double *feat;                /* body-frame feature points and outward normals, 6 each */
+    int nfeat;
+    int near;                    /* passed the broad phase this sub-step */
+    double ma, mm;               /* Section 5: unrefined and actual mass touching, this sub-step */
+};
+typedef struct ash__body ash__body;
+
+static void ash__quat_to_R(const double q[4], double R[9])
+{
+    double w = q[0], x = q[1], y = q[2], z = q[3];
+    R[0] = 1 - 2 * (y * y + z * z); R[1] = 2 * (x * y - w * z);     R[2] = 2 * (x * z + w * y);
+    R[3] = 2 * (x * y + w * z);     R[4] = 1 - 2 * (x * x + z * z); R[5] = 2 * (y * z - w * x);
+    R[6] = 2 * (x * z - w * y);     R[7] = 2 * (y * z + w * x);     R[8] = 1 - 2 * (x * x + y * y);
+}
+static void ash__mat_vec(const double R[9], const double v[3], double o[3])
+{
+    o[0] = R[0] * v[0] + R[1] * v[1] + R[2] * v[2];
+    o[1] = R[3] * v[0] + R[4] * v[1] + R[5] * v[2];
+    o[2] = R[6] * v[0] + R[7] * v[1] + R[8] * v[2];
+}
+static void ash__mat_tvec(const double R[9], const double v[3], double o[3])
+{
+    o[0] = R[0] * v[0] + R[3] * v[1] + R[6] * v[2];
+    o[1] = R[1] * v[0] + R[4] * v[1] + R[7] * v[2];
+    o[2] = R[2] * v[0] + R[5] * v[1] + R[8] * v[2];
+}
+static void ash__mat_mul(const double A[9], const double B[9], double C[9])
+{
+    int i, j;
+    for (i = 0; i < 3; i++)
+        for (j = 0; j < 3; j++) C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
+}
+static void ash__cross(const double a[3], const double b[3], double o[3])
+{
+    o[0] = a[1] * b[2] - a[2] * b[1];
+    o[1] = a[2] * b[0] - a[0] * b[2];
+    o[2] = a[0] * b[1] - a[1] * b[0];
+}
+static double ash__dot(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+static double ash__norm(const double a[3]) { return sqrt(ash__dot(a, a)); }
+
+/* --- signed distances in the shape frame: distance to the surface (negative inside) and the
+   outward unit normal --- */
+
+static double ash__sdf_box(const double he[3], const double p[3], double n[3])
+{
+    double q[3], o[3], len2 = 0, qmax = -1e300;
+    int k, kmax = 0;
+    for (k = 0; k < 3; k++) {
+        q[k] = fabs(p[k]) - he[k];
+        o[k] = q[k] > 0 ? (p[k] < 0 ? -q[k] : q[k]) : 0;
+        len2 += o[k] * o[k];
+        if (q[k] > qmax) { qmax = q[k]; kmax = k; }
+    }
+    if (len2 > 0) {
+        double len = sqrt(len2);
+        for (k = 0; k < 3; k++) n[k] = o[k] / len;
+        return len;
+    }
+    n[0] = n[1] = n[2] = 0;
+    n[kmax] = p[kmax] < 0 ? -1 : 1;
+    return qmax;
+}
+
+static double ash__sdf_capsule(double r, double hh, const double p[3], double n[3])
+{
+    double z = p[2] < -hh ? -hh : (p[2] > hh ? hh : p[2]), d[3], len;
+    d[0] = p[0]; d[1] = p[1]; d[2] = p[2] - z;
+    len = ash__norm(d);
+    if (len > 0) { n[0] = d[0] / len; n[1] = d[1] / len; n[2] = d[2] / len; }
+    else { n[0] = 1; n[1] = 0; n[2] = 0; }
+    return len - r;
+}
+
+static double ash__sdf_cylinder(double r, double hh, const double p[3], double n[3])
+{
+    double rho = sqrt(p[0] * p[0] + p[1] * p[1]), dr = rho - r, dz = fabs(p[2]) - hh;
+    double ux = rho > 0 ? p[0] / rho : 1, uy = rho > 0 ? p[1] / rho : 0, sz = p[2] < 0 ? -1 : 1;
+    if (dr > 0 || dz > 0) {
+        double a = dr > 0 ? dr : 0, b = dz > 0 ? dz : 0, d = sqrt(a * a + b * b);
+        n[0] = a * ux / d; n[1] = a * uy / d; n[2] = b * sz / d;
+        return d;
+    }
+    if (dr > dz) { n[0] = ux; n[1] = uy; n[2] = 0; return dr; }
+    n[0] = 0; n[1] = 0; n[2] = sz;
+    return dz;
+}
+
+#ifdef ASH_USE_CCD
+#include <ccd/ccd.h>
+typedef struct ash__ccd_point { ccd_vec3_t c; ccd_real_t r; } ash__ccd_point;
+static void ash__ccd_hull_support(const void *obj, const ccd_vec3_t *dir, ccd_vec3_t *out)
+{
+    const ash__shape *h = (const ash__shape *)obj;
+    double best = -1e300, d[3], lp[3], wp[3];
+    int k, kb = 0;
+    d[0] = ccdVec3X(dir); d[1] = ccdVec3Y(dir); d[2] = ccdVec3Z(dir);
+    ash__mat_tvec(h->wR, d, lp);
+    for (k = 0; k < h->npts; k++) {
+        double v = ash__dot(h->pts + 3 * k, lp);
+        if (v > best) { best = v; kb = k; }
+    }
+    ash__mat_vec(h->wR, h->pts + 3 * kb, wp);
+    ccdVec3Set(out, (ccd_real_t)(wp[0] + h->wc[0]), (ccd_real_t)(wp[1] + h->wc[1]), (ccd_real_t)(wp[2] + h->wc[2]));
+}
+static void ash__ccd_point_support(const void *obj, const ccd_vec3_t *dir, ccd_vec3_t *out)
+{
+    const ash__ccd_point *p = (const ash__ccd_point *)obj;
+    ccd_vec3_t d = *dir;
+    ccdVec3Normalize(&d);
+    ccdVec3Set(out, ccdVec3X(&p->c) + p->r * ccdVec3X(&d), ccdVec3Y(&p->c) + p->r * ccdVec3Y(&d),
+               ccdVec3Z(&p->c) + p->r * ccdVec3Z(&d));
+}
+/* Penetration of a sphere (world centre x, radius r) into a hull by libccd's EPA. Returns the
+   surface distance of the centre (r - depth) and the outward normal, or a large value when
+   there is no contact or libccd's answer is not trustworthy. */
+static double ash__ccd_hull(const ash__shape *h, const double x[3], double r, double n[3])
+{
+    ccd_t ccd;
+    ash__ccd_point pt;
+    ccd_real_t depth;
+    ccd_vec3_t dir, pos;
+    double len;
+    CCD_INIT(&ccd);
+    ccd.support1 = ash__ccd_hull_support;
+    ccd.support2 = ash__ccd_point_support;
+    ccd.max_iterations = 100;
+    ccd.epa_tolerance = (ccd_real_t)1e-8;
+    ccdVec3Set(&pt.c, (ccd_real_t)x[0], (ccd_real_t)x[1], (ccd_real_t)x[2]);
+    pt.r = (ccd_real_t)r;
+    if (ccdGJKPenetration(h, &pt, &ccd, &depth, &dir, &pos) != 0) return 1e300;
+    n[0] = ccdVec3X(&dir); n[1] = ccdVec3Y(&dir); n[2] = ccdVec3Z(&dir);
+    len = ash__norm(n);
+    if (!ash__finite((double)depth) || !(depth >= 0) || !ash__finite(len) || fabs(len - 1.0) > 1e-3)
+        return 1e300; /* untrusted: NaN, zero or non-unit direction */
+    n[0] /= len; n[1] /= len; n[2] /= len;
+    return r - (double)depth;
+}
+#endif
+
+/* Distance from world point x to shape sh's surface (negative inside), outward world normal. */
+static double ash__shape_distance(const ash__shape *sh, const double x[3], double thickness, double n[3])
+{
+    double d[3], p[3], ln[3], dist;
+    if (sh->type == ASH_SHAPE_HULL) {
+#ifdef ASH_USE_CCD
+        return ash__ccd_hull(sh, x, thickness, n);
+#else
+        (void)thickness;
+        return 1e300;
+#endif
+    }
+    d[0] = x[0] - sh->wc[0]; d[1] = x[1] - sh->wc[1]; d[2] = x[2] - sh->wc[2];
+    ash__mat_tvec(sh->wR, d, p);
+    switch (sh->type) {
+    case ASH_SHAPE_SPHERE: dist = ash__sdf_capsule(sh->r, 0.0, p, ln); break;
+    case ASH_SHAPE_BOX: dist = ash__sdf_box(sh->he, p, ln); break;
+    case ASH_SHAPE_CAPSULE: dist = ash__sdf_capsule(sh->r, sh->hh, p, ln); break;
+    case ASH_SHAPE_CYLINDER: dist = ash__sdf_cylinder(sh->r, sh->hh, p, ln); break;
+    default: dist = p[2]; ln[0] = 0; ln[1] = 0; ln[2] = 1; break; /* plane */
+    }
+    ash__mat_vec(sh->wR, ln, n);
+    return dist;
+}
+
+/* World bounds of a shape at its world pose. */
+static void ash__shape_bounds(ash__shape *sh)
+{
+    double e[3];
+    int k;
+    if (sh->type == ASH_SHAPE_PLANE) {
+        for (k = 0; k < 3; k++) { sh->box[k] = -1e30; sh->box[3 + k] = 1e30; }
+        return;
+    }
+    if (sh->type == ASH_SHAPE_HULL) {
+        int p;
+        for (k = 0; k < 3; k++) { sh->box[k] = 1e300; sh->box[3 + k] = -1e300; }
+        for (p = 0; p < sh->npts; p++) {
+            double w[3];
+            ash__mat_vec(sh->wR, sh->pts + 3 * p, w);
+            for (k = 0; k < 3; k++) {
+                if (w[k] + sh->wc[k] < sh->box[k]) sh->box[k] = w[k] + sh->wc[k];
+                if (w[k] + sh->wc[k] > sh->box[3 + k]) sh->box[3 + k] = w[k] + sh->wc[k];
+            }
+        }
+        return;
+    }
+    for (k = 0; k < 3; k++) {
+        const double *row = sh->wR + 3 * k;
+        switch (sh->type) {
+        case ASH_SHAPE_SPHERE: e[k] = sh->r; break;
+        case ASH_SHAPE_BOX: e[k] = fabs(row[0]) * sh->he[0] + fabs(row[1]) * sh->he[1] + fabs(row[2]) * sh->he[2]; break;
+        case ASH_SHAPE_CAPSULE: e[k] = fabs(row[2]) * sh->hh + sh->r; break;
+        default: e[k] = fabs(row[2]) * sh->hh + sh->r * sqrt(fabs(1 - row[2] * row[2])); break;
+        }
+        sh->box[k] = sh->wc[k] - e[k];
+        sh->box[3 + k] = sh->wc[k] + e[k];
+    }
+}
+
+/* Places every shape of a body at pose st and updates the body's bounds. */
+static void ash__body_pose(ash__body *b, const ash__bstate *st)
+{
+    int i, k;
+    ash__quat_to_R(st->q, b->R);
+    for (k = 0; k < 3; k++) { b->box[k] = 1e300; b->box[3 + k] = -1e300; }
+    for (i = 0; i < b->nshapes; i++) {
+        ash__shape *sh = &b->shapes[i];
+        ash__mat_vec(b->R, sh->c, sh->wc);
+        for (k = 0; k < 3; k++) sh->wc[k] += st->pos[k];
+        ash__mat_mul(b->R, sh->R, sh->wR);
+        ash__shape_bounds(sh);
+        for (k = 0; k < 3; k++) {
+            if (sh->box[k] < b->box[k]) b->box[k] = sh->box[k];
+            if (sh->box[3 + k] > b->box[3 + k]) b->box[3 + k] = sh->box[3 + k];
+        }
+    }
+}
+
+static void ash__quat_normalize(double q[4])
+{
+    double n = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    int k;
+    for (k = 0; k < 4; k++) q[k] /= n;
+}
+
+/* Angular velocity that turns q0 into q1 in dt (world frame). */
+static void ash__quat_omega(const double q0[4], const double q1[4], double dt, double w[3])
+{
+    /* dq = q1 * conj(q0) */
+    double a = q1[0], b = q1[1], c = q1[2], d = q1[3];
+    double e = q0[0], f = -q0[1], g = -q0[2], h = -q0[3];
+    double dw = a * e - b * f - c * g - d * h, dx = a * f + b * e + c * h - d * g;
+    double dy = a * g - b * h + c * e + d * f, dz = a * h + b * g - c * f + d * e;
+    double s = sqrt(dx * dx + dy * dy + dz * dz), ang;
+    if (dw < 0) { dw = -dw; dx = -dx; dy = -dy; dz = -dz; }
+    if (s < 1e-300) { w[0] = w[1] = w[2] = 0; return; }
+    ang = 2 * atan2(s, dw);
+    w[0] = dx / s * ang / dt; w[1] = dy / s * ang / dt; w[2] = dz / s * ang / dt;
+}
+
+/* End-of-sub-step state of a body from its start state: a kinematic body follows its path,
+   a dynamic one moves ballistically (symplectic Euler; contacts add impulses afterwards). */
+static void ash__body_advance(ash_sheet *s, ash__body *b, double t, double dtf)
+{
+    int k;
+    if (b->path) {
+        b->path(b->path_user, t + dtf, b->b.pos, b->b.q);
+        ash__quat_normalize(b->b.q);
+        for (k = 0; k < 3; k++) b->b.vel[k] = (b->b.pos[k] - b->a.pos[k]) / dtf;
+        ash__quat_omega(b->a.q, b->b.q, dtf, b->b.w);
+    } else if (b->dynamic) {
+        double q[4], w[3];
+        b->b = b->a;
+        if (b->use_gravity)
+            for (k = 0; k < 3; k++) b->b.vel[k] += s->desc.gravity[k] * dtf;
+        for (k = 0; k < 3; k++) b->b.pos[k] += b->b.vel[k] * dtf;
+        w[0] = b->b.w[0]; w[1] = b->b.w[1]; w[2] = b->b.w[2];
+        q[0] = b->a.q[0] + 0.5 * dtf * (-w[0] * b->a.q[1] - w[1] * b->a.q[2] - w[2] * b->a.q[3]);
+        q[1] = b->a.q[1] + 0.5 * dtf * (w[0] * b->a.q[0] + w[1] * b->a.q[3] - w[2] * b->a.q[2]);
+        q[2] = b->a.q[2] + 0.5 * dtf * (-w[0] * b->a.q[3] + w[1] * b->a.q[0] + w[2] * b->a.q[1]);
+        q[3] = b->a.q[3] + 0.5 * dtf * (w[0] * b->a.q[2] - w[1] * b->a.q[1] + w[2] * b->a.q[0]);
+        ash__quat_normalize(q);
+        for (k = 0; k < 4; k++) b->b.q[k] = q[k];
+    } else {
+        b->b = b->a;
+    }
+    ash__body_pose(b, &b->b);
+}
+
+/* World inverse inertia applied to a vector: R diag(1/I) R^T v. */
+static void ash__inv_inertia(const ash__body *b, const double v[3], double o[3])
+{
+    double l[3];
+    int k;
+    ash__mat_tvec(b->R, v, l);
+    for (k = 0; k < 3; k++) l[k] = b->inertia[k] > 0 ? l[k] / b->inertia[k] : 0;
+    ash__mat_vec(b->R, l, o);
+}
+
+static void ash__body_point_velocity(const ash__body *b, const double x[3], double v[3])
+{
+    double r[3], wr[3];
+    r[0] = x[0] - b->b.pos[0]; r[1] = x[1] - b->b.pos[1]; r[2] = x[2] - b->b.pos[2];
+    ash__cross(b->b.w, r, wr);
+    v[0] = b->b.vel[0] + wr[0]; v[1] = b->b.vel[1] + wr[1]; v[2] = b->b.vel[2] + wr[2];
+}
+
+/* Area a point stands for: its lumped share of the adaptive mesh (under the consistent rule,
+   mass / density), so the areas of any set of points add up to the area they cover. */
+static double ash__point_area(const ash_sheet *s, size_t idx) { return s->g.area[idx]; }
+
+/* Masses (with weights) that lattice point (i, j) is made of: itself if active, else the masses
+   its virtual point is interpolated from. Weights of repeated masses are merged. */
+typedef struct ash__mix { int n; size_t idx[32]; double w[32]; } ash__mix;
+
+static void ash__mix_add(const ash_sheet *s, ash__mix *m, int i, int j, double w)
+{
+    const ash__grid *g = &s->g;
+    size_t idx = ash__idx(g, i, j);
+    int t, k, sp;
+    if (ash__active(g, idx)) {
+        for (k = 0; k < m->n; k++)
+            if (m->idx[k] == idx) { m->w[k] += w; return; }
+        if (m->n < 32) { m->idx[m->n] = idx; m->w[m->n++] = w; }
+        return;
+    }
+    t = ash__ctz(i, g->room);
+    k = ash__ctz(j, g->room);
+    if (k < t) t = k;
+    sp = 1 << t;
+    if (((i >> t) & 1) && ((j >> t) & 1)) {
+        ash__mix_add(s, m, i - sp, j - sp, w * 0.25); ash__mix_add(s, m, i + sp, j - sp, w * 0.25);
+        ash__mix_add(s, m, i + sp, j + sp, w * 0.25); ash__mix_add(s, m, i - sp, j + sp, w * 0.25);
+    } else if ((i >> t) & 1) {
+        ash__mix_add(s, m, i - sp, j, w * 0.5); ash__mix_add(s, m, i + sp, j, w * 0.5);
+    } else {
+        ash__mix_add(s, m, i, j - sp, w * 0.5); ash__mix_add(s, m, i, j + sp, w * 0.5);
+    }
+}
+
+/* Removes the approaching normal velocity of a relative velocity vr (with restitution) and
+   applies Coulomb friction: sticks while |vt| <= mu_s dvn, else slides with mu_k dvn taken off.
+   Returns the normal speed change dvn. */
+static double ash__contact_velocity(const ash__body *b, const double n[3], double vr[3])
+{
+    double vn = ash__dot(vr, n), dvn, vt[3], lt;
+    int k;
+    if (vn >= 0) return 0;
+    dvn = -(1 + b->e) * vn;
+    for (k = 0; k < 3; k++) vr[k] += dvn * n[k];
+    vn = ash__dot(vr, n);
+    for (k = 0; k < 3; k++) vt[k] = vr[k] - vn * n[k];
+    lt = ash__norm(vt);
+    if (lt <= b->mus * dvn) {
+        for (k = 0; k < 3; k++) vr[k] -= vt[k];
+    } else if (lt > 0) {
+        double f = b->muk * dvn / lt;
+        if (f > 1) f = 1;
+        for (k = 0; k < 3; k++) vr[k] -= f * vt[k];
+    }
+    return dvn;
+}
+
+/* Impulse between a particle (represented mass m_eff, Section 5) and a dynamic body at world
+   point x along normal n: inelastic with restitution, Coulomb-limited tangential part. The
+   particle's velocity change is J / m_eff; the body receives -J. */
+static void ash__dynamic_impulse(ash__body *b, const double x[3], const double n[3], double m_eff,
+                                 const double vp[3], double J[3])
+{
+    double vb[3], vr[3], r[3], rn[3], t1[3], kn, vn, jn, vt[3], lt;
+    int k;
+    J[0] = J[1] = J[2] = 0;
+    ash__body_point_velocity(b, x, vb);
+    for (k = 0; k < 3; k++) { vr[k] = vp[k] - vb[k]; r[k] = x[k] - b->b.pos[k]; }
+    vn = ash__dot(vr, n);
+    if (vn >= 0) return;
+    ash__cross(r, n, rn);
+    ash__inv_inertia(b, rn, t1);
+    ash__cross(t1, r, rn);
+    kn = 1 / m_eff + 1 / b->mass + ash__dot(rn, n);
+    jn = -(1 + b->e) * vn / kn;
+    for (k = 0; k < 3; k++) vt[k] = vr[k] - vn * n[k];
+    lt = ash__norm(vt);
+    for (k = 0; k < 3; k++) J[k] = jn * n[k];
+    if (lt > 0) {
+        /* tangential impulse that stops sliding, limited by the friction cone */
+        double jt = lt / (1 / m_eff + 1 / b->mass), f;
+        f = jt <= b->mus * jn ? jt : b->muk * jn;
+        for (k = 0; k < 3; k++) J[k] -= f * vt[k] / lt;
+    }
+}
+
+static void ash__body_apply(ash__body *b, const double x[3], const double J[3])
+{
+    double r[3], rj[3], dw[3];
+    int k;
+    for (k = 0; k < 3; k++) { b->b.vel[k] -= J[k] / b->mass; r[k] = x[k] - b->b.pos[k]; }
+    ash__cross(r, J, rj);
+    ash__inv_inertia(b, rj, dw);
+    for (k = 0; k < 3; k++) b->b.w[k] -= dw[k];
+}
+
+/* Point contact: push the particle out along n and fix its velocity against the body's. For an
+   explicit integrator the velocity the particle is owed (pending) is folded in at contact, so a
+   mass with a long period does not carry an approaching velocity into the next sub-step. */
+static void ash__point_contact(ash_sheet *s, ash__buf *b, size_t i, ash__body *bd, const double n[3], double dist)
+{
+    double pen = s->desc.thickness - dist, x[3], v[3], vb[3], vr[3];
+    int k;
+    b->x[i] += pen * n[0]; b->y[i] += pen * n[1]; b->z[i] += pen * n[2];
+    x[0] = b->x[i]; x[1] = b->y[i]; x[2] = b->z[i];
+    v[0] = b->vx[i]; v[1] = b->vy[i]; v[2] = b->vz[i];
+    if (b->px) { v[0] += b->px[i]; v[1] += b->py[i]; v[2] += b->pz[i]; b->px[i] = b->py[i] = b->pz[i] = 0; }
+    if (bd->dynamic) {
+        double J[3], m_eff = s->g.mass[i] * (bd->mm > 0 ? bd->ma / bd->mm : 1.0);
+        ash__dynamic_impulse(bd, x, n, m_eff, v, J);
+        for (k = 0; k < 3; k++) v[k] += J[k] / m_eff;
+        ash__body_apply(bd, x, J);
+    } else {
+        ash__body_point_velocity(bd, x, vb);
+        for (k = 0; k < 3; k++) vr[k] = v[k] - vb[k];
+        ash__contact_velocity(bd, n, vr);
+        for (k = 0; k < 3; k++) v[k] = vb[k] + vr[k];
+    }
+    b->vx[i] = v[0]; b->vy[i] = v[1]; b->vz[i] = v[2];
+    s->stats.contacts++;
+}
+
+static int ash__box_overlap(const double a[6], const double b[6], double margin)
+{
+    return a[0] - margin <= b[3] && b[0] <= a[3] + margin && a[1] - margin <= b[4] &&
+           b[1] <= a[4] + margin && a[2] - margin <= b[5] && b[2] <= a[5] + margin;
+}
+static int ash__box_has(const double b[6], const double x[3], double margin)
+{
+    return x[0] >= b[0] - margin && x[0] <= b[3] + margin && x[1] >= b[1] - margin &&
+           x[1] <= b[4] + margin && x[2] >= b[2] - margin && x[2] <= b[5] + margin;
+}
+
+/* Tests one point against every shape of a body; with respond 0 it only tallies the touching
+   mass for Section 5's ratio. */
+static void ash__point_vs_body(ash_sheet *s, ash__buf *b, size_t i, ash__body *bd, int respond)
+{
+    double th = s->desc.thickness, x[3], n[3], d;
+    int k;
+    x[0] = b->x[i]; x[1] = b->y[i]; x[2] = b->z[i];
+    if (!ash__box_has(bd->box, x, th)) return;
+    for (k = 0; k < bd->nshapes; k++) {
+        const ash__shape *sh = &bd->shapes[k];
+        if (!ash__box_has(sh->box, x, th)) continue;
+        s->stats.collision_tests++;
+        d = ash__shape_distance(sh, x, th, n);
+        if (!(d < th)) continue;
+        if (!respond) {
+            bd->ma += s->density * ash__point_area(s, i);
+            bd->mm += s->g.mass[i];
+            return;
+        }
+        ash__point_contact(s, b, i, bd, n, d);
+        x[0] = b->x[i]; x[1] = b->y[i]; x[2] = b->z[i];
+    }
+}
+
+/* --- thin features against the sheet's triangles --- */
+
+static void ash__leaf_collect(ash_sheet *s, void *ctx, int i, int j, int lev)
+{
+    ash__grid *g = &s->g;
+    (void)ctx;
+    g->leaf[3 * g->nleaf] = i;
+    g->leaf[3 * g->nleaf + 1] = j;
+    g->leaf[3 * g->nleaf + 2] = lev;
+    g->nleaf++;
+}
+
+static void ash__ensure_leaves(ash_sheet *s)
+{
+    if (s->g.leaf_valid) return;
+    s->g.nleaf = 0;
+    ash__walk_leaves(s, NULL, ash__leaf_collect);
+    s->g.leaf_valid = 1;
+}
+
+static void ash__leaf_corners(const ash_sheet *s, const ash__buf *b, int l, double P[4][6], int ci[4], int cj[4])
+{
+    const int32_t *lf = s->g.leaf + 3 * l;
+    int sp = 1 << (s->g.room - lf[2]), k;
+    ci[0] = lf[0]; cj[0] = lf[1]; ci[1] = lf[0] + sp; cj[1] = lf[1];
+    ci[2] = lf[0] + sp; cj[2] = lf[1] + sp; ci[3] = lf[0]; cj[3] = lf[1] + sp;
+    for (k = 0; k < 4; k++) ash__state_at(s, b, ci[k], cj[k], P[k]);
+}
+
+static void ash__hash_build(ash_sheet *s, double margin);
+
+/* Bounds of every leaf cell at the end of the sub-step, binned for point queries within
+   `margin`. */
+static void ash__leaf_boxes(ash_sheet *s, const ash__buf *b, double margin)
+{
+    int l, k, m;
+    ash__ensure_leaves(s);
+    for (l = 0; l < s->g.nleaf; l++) {
+        double P[4][6];
+        int ci[4], cj[4];
+        float *bx = s->g.leaf_box + 6 * l;
+        ash__leaf_corners(s, b, l, P, ci, cj);
+        for (m = 0; m < 3; m++) {
+            double lo = P[0][m], hi = P[0][m];
+            for (k = 1; k < 4; k++) { if (P[k][m] < lo) lo = P[k][m]; if (P[k][m] > hi) hi = P[k][m]; }
+            bx[m] = (float)lo; bx[3 + m] = (float)hi;
+        }
+    }
+    ash__hash_build(s, margin);
+}
+
+/* Cell range of a box in the leaf hash. */
+static void ash__hash_range(const ash__grid *g, const float *b, double margin, int lo[3], int hi[3])
+{
+    int k;
+    for (k = 0; k < 3; k++) {
+        double a = floor((b[k] - margin - g->hash_lo[k]) / g->hash_cell);
+        double c = floor((b[3 + k] + margin - g->hash_lo[k]) / g->hash_cell);
+        /* clamp in double first: a diverging state must not overflow the int conversion */
+        lo[k] = !(a > 0) ? 0 : (a >= g->hash_dim[k] ? g->hash_dim[k] - 1 : (int)a);
+        hi[k] = !(c > 0) ? 0 : (c >= g->hash_dim[k] ? g->hash_dim[k] - 1 : (int)c);
+    }
+}
+
+/* Bins every leaf into the cells its bounds (plus margin) overlap: two counting passes, no
+   allocation. The cell grows until the bins fit the arrays. */
+static void ash__hash_build(ash_sheet *s, double margin)
+{
+    ash__grid *g = &s->g;
+    double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300}, cell;
+    int l, k, pass, cap_cells = 4 * (int)g->core_nodes, cap_items = 16 * (int)g->core_nodes;
+    for (l = 0; l < g->nleaf; l++)
+        for (k = 0; k < 3; k++) {
+            if (g->leaf_box[6 * l + k] < lo[k]) lo[k] = g->leaf_box[6 * l + k];
+            if (g->leaf_box[6 * l + 3 + k] > hi[k]) hi[k] = g->leaf_box[6 * l + 3 + k];
+        }
+    cell = 2.0 * (s->hx > s->hy ? s->hx : s->hy) * ldexp(1.0, -s->finest) + 2 * margin;
+    for (k = 0; k < 3; k++)
+        if (!ash__finite(hi[k] - lo[k]) || hi[k] < lo[k]) { lo[k] = 0; hi[k] = 0; } /* caught later by the finite check */
+    for (;;) {
+        double cells = 1, items = 0;
+        for (k = 0; k < 3; k++) cells *= floor((hi[k] - lo[k] + 2 * margin) / cell) + 1;
+        if (cells <= cap_cells) {
+            for (k = 0; k < 3; k++) {
+                g->hash_lo[k] = lo[k] - margin;
+                g->hash_dim[k] = (int)((hi[k] - lo[k] + 2 * margin) / cell) + 1;
+            }
+            g->hash_cell = cell;
+            for (l = 0; l < g->nleaf && items <= cap_items; l++) {
+                int a[3], b[3];
+                ash__hash_range(g, g->leaf_box + 6 * l, margin, a, b);
+                items += (double)(b[0] - a[0] + 1) * (b[1] - a[1] + 1) * (b[2] - a[2] + 1);
+            }
+            if (items <= cap_items) break;
+        }
+        cell *= 1.5;
+    }
+    for (pass = 0; pass < 2; pass++) {
+        int ncell = g->hash_dim[0] * g->hash_dim[1] * g->hash_dim[2];
+        if (pass == 0) memset(g->hash_start, 0, sizeof(int32_t) * (size_t)(ncell + 1));
+        for (l = 0; l < g->nleaf; l++) {
+            int a[3], b[3], x, y, z;
+            ash__hash_range(g, g->leaf_box + 6 * l, margin, a, b);
+            for (z = a[2]; z <= b[2]; z++)
+                for (y = a[1]; y <= b[1]; y++)
+                    for (x = a[0]; x <= b[0]; x++) {
+                        int c = (z * g->hash_dim[1] + y) * g->hash_dim[0] + x;
+                        if (pass == 0) g->hash_start[c + 1]++;
+                        else g->hash_items[g->hash_start[c]++] = l;
+                    }
+        }
+        if (pass == 0) for (k = 0; k < ncell; k++) g->hash_start[k + 1] += g->hash_start[k];
+        else { for (k = ncell; k > 0; k--) g->hash_start[k] = g->hash_start[k - 1]; g->hash_start[0] = 0; }
+    }
+}
+
+/* The leaves binned in the cell that holds x: [*first, *last) of hash_items. */
+static int ash__hash_query(const ash__grid *g, const double x[3], int *first, int *last)
+{
+    int c[3], k;
+    for (k = 0; k < 3; k++) {
+        c[k] = (int)floor((x[k] - g->hash_lo[k]) / g->hash_cell);
+        if (c[k] < 0 || c[k] >= g->hash_dim[k]) return 0;
+    }
+    k = (c[2] * g->hash_dim[1] + c[1]) * g->hash_dim[0] + c[0];
+    *first = g->hash_start[k];
+    *last = g->hash_start[k + 1];
+    return 1;
+}
+
+static int ash__leaf_near(const ash_sheet *s, int l, const double x[3], double margin)
+{
+    const float *b = s->g.leaf_box + 6 * l;
+    return x[0] >= b[0] - margin && x[0] <= b[3] + margin && x[1] >= b[1] - margin &&
+           x[1] <= b[4] + margin && x[2] >= b[2] - margin && x[2] <= b[5] + margin;
+}
+
+/* Height of f above triangle (a, b, c) along its unit normal n oriented toward nf, and the
+   barycentric coordinates of f's projection. Returns 0 for a degenerate triangle. */
+static int ash__tri_project(const double *a, const double *b, const double *c, const double f[3],
+                            const double nf[3], double n[3], double *gap, double w[3])
+{
+    double e1[3], e2[3], v[3], len, d00, d01, d11, d20, d21, den;
+    int k;
+    for (k = 0; k < 3; k++) { e1[k] = b[k] - a[k]; e2[k] = c[k] - a[k]; v[k] = f[k] - a[k]; }
+    ash__cross(e1, e2, n);
+    len = ash__norm(n);
+    if (!(len > 1e-300)) return 0;
+    for (k = 0; k < 3; k++) n[k] /= len;
+    if (ash__dot(n, nf) < 0) { n[0] = -n[0]; n[1] = -n[1]; n[2] = -n[2]; }
+    *gap = -ash__dot(v, n); /* how far the sheet is on the outer side of f */
+    d00 = ash__dot(e1, e1); d01 = ash__dot(e1, e2); d11 = ash__dot(e2, e2);
+    d20 = ash__dot(v, e1); d21 = ash__dot(v, e2);
+    den = d00 * d11 - d01 * d01;
+    if (!(den > 0)) return 0;
+    w[1] = (d11 * d20 - d01 * d21) / den;
+    w[2] = (d00 * d21 - d01 * d20) / den;
+    w[0] = 1 - w[1] - w[2];
+    return 1;
+}
+
+/* Pushes the masses behind a point of the sheet (weights mx) so that the point moves by dx along
+   n and its velocity becomes the contact's; returns the momentum given to them, in true
+   (unrefined) mass, for a dynamic body's reaction. */
+static void ash__mix_respond(ash_sheet *s, ash__buf *b, ash__mix *mx, const double n[3], double dx,
+                             ash__body *bd, const double f[3], double Jtrue[3])
+{
+    double w2 = 0, V[3] = {0, 0, 0}, vb[3], vr[3], dV[3];
+    int k, m;
+    Jtrue[0] = Jtrue[1] = Jtrue[2] = 0;
+    for (k = 0; k < mx->n; k++) {
+        size_t i = mx->idx[k];
+        if (s->g.flags[i] & ASH__FLAG_CLAMPED) { mx->w[k] = 0; continue; }
+        if (b->px) { b->vx[i] += b->px[i]; b->vy[i] += b->py[i]; b->vz[i] += b->pz[i]; b->px[i] = b->py[i] = b->pz[i] = 0; }
+        w2 += mx->w[k] * mx->w[k];
+        V[0] += mx->w[k] * b->vx[i]; V[1] += mx->w[k] * b->vy[i]; V[2] += mx->w[k] * b->vz[i];
+    }
+    if (!(w2 > 0)) return;
+    ash__body_point_velocity(bd, f, vb);
+    for (m = 0; m < 3; m++) vr[m] = V[m] - vb[m];
+    ash__contact_velocity(bd, n, vr);
+    for (m = 0; m < 3; m++) dV[m] = vb[m] + vr[m] - V[m];
+    for (k = 0; k < mx->n; k++) {
+        size_t i = mx->idx[k];
+        double c = mx->w[k] / w2, mt = s->density * ash__point_area(s, i);
+        if (c == 0) continue;
+        b->x[i] += c * dx * n[0]; b->y[i] += c * dx * n[1]; b->z[i] += c * dx * n[2];
+        b->vx[i] += c * dV[0]; b->vy[i] += c * dV[1]; b->vz[i] += c * dV[2];
+        for (m = 0; m < 3; m++) Jtrue[m] += mt * c * dV[m];
+    }
+}
+
+/* A feature point f of a body (f0 at the sub-step start) against one triangle of a leaf. The
+   sheet must stay at least `thickness` on f's outer side; a triangle that crossed f during the
+   sub-step (it was outside at the start) is pushed back. */
+static int ash__feature_triangle(ash_sheet *s, ash__body *bd, const double f[3], const double f0[3],
+                                 const double nf[3], double P[4][6], double P0[4][6], const int ci[4],
+                                 const int cj[4], const int tri[3])
+{
+    double n[3], n0[3], gap, gap0, w[3], w0[3], th = s->desc.thickness, J[3];
+    ash__mix mx;
+    int k;
+    if (!ash__tri_project(P[tri[0]], P[tri[1]], P[tri[2]], f, nf, n, &gap, w)) return 0;
+    if (gap >= th || w[0] < -1e-9 || w[1] < -1e-9 || w[2] < -1e-9) return 0;
+    if (!ash__tri_project(P0[tri[0]], P0[tri[1]], P0[tri[2]], f0, nf, n0, &gap0, w0)) return 0;
+    if (gap0 < -th) return 0; /* it was already on the inner side: not ours to move */
+    mx.n = 0;
+    for (k = 0; k < 3; k++) ash__mix_add(s, &mx, ci[tri[k]], cj[tri[k]], w[k]);
+    ash__mix_respond(s, &s->g.buf[s->cur ^ 1], &mx, n, th - gap, bd, f, J);
+    if (bd->dynamic) ash__body_apply(bd, f, J);
+    s->stats.contacts++;
+    return 1;
+}
+
+static void ash__feature_world(const double R[9], const double pos[3], const double *lf, double f[3], double n[3])
+{
+    ash__mat_vec(R, lf, f);
+    f[0] += pos[0]; f[1] += pos[1]; f[2] += pos[2];
+    if (n) ash__mat_vec(R, lf + 3, n);
+}
+
+static void ash__features_vs_sheet(ash_sheet *s, ash__body *bd, const double sheet_box[6])
+{
+    static const int tris[2][3] = {{0, 1, 2}, {0, 2, 3}};
+    double Ra[9], th = s->desc.thickness;
+    int q, l, t, h, first, last;
+    ash__quat_to_R(bd->a.q, Ra);
+    for (q = 0; q < bd->nfeat; q++) {
+        double f[3], nf[3], f0[3];
+        ash__feature_world(bd->R, bd->b.pos, bd->feat + 6 * q, f, nf);
+        if (!ash__box_has(sheet_box, f, th)) continue;
+        ash__feature_world(Ra, bd->a.pos, bd->feat + 6 * q, f0, NULL);
+        if (!ash__hash_query(&s->g, f, &first, &last)) continue;
+        for (h = first; h < last; h++) {
+            double P[4][6], P0[4][6];
+            int ci[4], cj[4], k;
+            l = s->g.hash_items[h];
+            if (!ash__leaf_near(s, l, f, th)) continue;
+            s->stats.collision_tests++;
+            ash__leaf_corners(s, &s->g.buf[s->cur ^ 1], l, P, ci, cj);
+            for (k = 0; k < 4; k++) ash__state_at(s, &s->g.buf[s->cur], ci[k], cj[k], P0[k]);
+            for (t = 0; t < 2; t++)
+                if (ash__feature_triangle(s, bd, f, f0, nf, P, P0, ci, cj, tris[t])) break;
+        }
+    }
+}
+
+static void ash__sheet_box(const ash_sheet *s, const ash__buf *b, const int32_t *list, int n, double box[6])
+{
+    int k, m;
+    for (m = 0; m < 3; m++) { box[m] = 1e300; box[3 + m] = -1e300; }
+    for (k = 0; k < n; k++) {
+        size_t i = (size_t)list[k];
+        double x[3];
+        x[0] = b->x[i]; x[1] = b->y[i]; x[2] = b->z[i];
+        for (m = 0; m < 3; m++) { if (x[m] < box[m]) box[m] = x[m]; if (x[m] > box[3 + m]) box[3 + m] = x[m]; }
+    }
+    (void)s;
+}
+
+/* The collision phase of a sub-step: bodies move to the end of the sub-step, then the masses in
+   list (already advanced into the next buffer) are tested and answered. */
+static void ash__collide(ash_sheet *s, const int32_t *list, int n, double t, double dtf)
+{
+    ash__buf *b = &s->g.buf[s->cur ^ 1];
+    double box[6], th = s->desc.thickness;
+    int k, q, any_feat = 0;
+    if (s->nbodies == 0) return; /* a scene without obstacles pays nothing here */
+    ash__sheet_box(s, b, list, n, box);
+    for (q = 0; q < s->nbodies; q++) {
+        ash__body *bd = &s->bodies[q];
+        ash__body_advance(s, bd, t, dtf);
+        bd->near = ash__box_overlap(bd->box, box, th);
+        bd->ma = bd->mm = 0;
+        if (bd->near && bd->nfeat) any_feat = 1;
+        if (bd->near && bd->dynamic)
+            for (k = 0; k < n; k++) ash__point_vs_body(s, b, (size_t)list[k], bd, 0);
+    }
+    for (k = 0; k < n; k++) {
+        size_t i = (size_t)list[k];
+        if (s->g.flags[i] & ASH__FLAG_CLAMPED) continue;
+        for (q = 0; q < s->nbodies; q++)
+            if (s->bodies[q].near) ash__point_vs_body(s, b, i, &s->bodies[q], 1);
+    }
+    if (!any_feat) return;
+    ash__leaf_boxes(s, b, th);
+    for (q = 0; q < s->nbodies; q++)
+        if (s->bodies[q].near && s->bodies[q].nfeat) ash__features_vs_sheet(s, &s->bodies[q], box);
+}
+
+/* Contact-driven refinement: active corners (below max_level) of leaf cells within the feature
+   distance of a thin feature become split candidates. */
+static int ash__feature_candidates(ash_sheet *s, int nc)
+{
+    int q, l, f, k;
+    if (!(s->feature_distance > 0) || s->nbodies == 0) {
+        for (k = 0; k < nc; k++) s->g.mark[s->g.work[k]] = 0;
+        return nc;
+    }
+    ash__leaf_boxes(s, &s->g.buf[s->cur ^ 1], s->feature_distance);
+    for (q = 0; q < s->nbodies; q++) {
+        ash__body *bd = &s->bodies[q];
+        if (!bd->near) continue;
+        for (f = 0; f < bd->nfeat; f++) {
+            double x[3];
+            int h, first, last;
+            ash__feature_world(bd->R, bd->b.pos, bd->feat + 6 * f, x, NULL);
+            if (!ash__hash_query(&s->g, x, &first, &last)) continue;
+            for (h = first; h < last; h++) {
+                const int32_t *lf;
+                int sp, ci[4], cj[4];
+                l = s->g.hash_items[h];
+                lf = s->g.leaf + 3 * l;
+                sp = 1 << (s->g.room - lf[2]);
+                if (lf[2] >= s->desc.max_level || !ash__leaf_near(s, l, x, s->feature_distance)) continue;
+                ci[0] = lf[0]; cj[0] = lf[1]; ci[1] = lf[0] + sp; cj[1] = lf[1];
+                ci[2] = lf[0] + sp; cj[2] = lf[1] + sp; ci[3] = lf[0]; cj[3] = lf[1] + sp;
+                for (k = 0; k < 4; k++) {
+                    size_t idx = ash__idx(&s->g, ci[k], cj[k]);
+                    if (!ash__active(&s->g, idx) || s->g.level[idx] >= s->desc.max_level || s->g.mark[idx]) continue;
+                    s->g.mark[idx] = 1;
+                    s->g.work[nc++] = (int32_t)idx;
+                }
+            }
+        }
+    }
+    return nc;
+}
+
+static void ash__bodies_commit(ash_sheet *s)
+{
+    int q;
+    for (q = 0; q < s->nbodies; q++) s->bodies[q].a = s->bodies[q].b;
+}
+static void ash__bodies_snapshot(ash_sheet *s, int restore)
+{
+    int q;
+    for (q = 0; q < s->nbodies; q++) {
+        ash__body *b = &s->bodies[q];
+        if (restore) { b->a = b->b = b->snap; ash__body_pose(b, &b->a); }
+        else b->snap = b->a;
+    }
+}
+
+/* --- bodies: creation and queries --- */
+
+ASHDEF ash_body_desc ash_body_desc_default(void)
+{
+    ash_body_desc d;
+    memset(&d, 0, sizeof d);
+    d.orientation[0] = 1;
+    d.friction_static = 0.5;
+    d.friction_kinetic = 0.4;
+    return d;
+}
+
+static int ash__rotation_is_zero(const double R[9])
+{
+    int k;
+    for (k = 0; k < 9; k++) if (R[k] != 0) return 0;
+    return 1;
+}
+
+static ash_result ash__check_shape(const ash_shape *sh)
+{
+    int k;
+    double v[15];
+    for (k = 0; k < 3; k++) { v[k] = sh->center[k]; v[3 + k] = sh->half_extents[k]; }
+    for (k = 0; k < 9; k++) v[6 + k] = sh->rotation[k];
+    for (k = 0; k < 15; k++) if (!ash__finite(v[k])) return ASH_ERR_NOT_FINITE;
+    if (!ash__finite(sh->radius) || !ash__finite(sh->half_height)) return ASH_ERR_NOT_FINITE;
+    if ((int)sh->type < 0 || (int)sh->type > ASH_SHAPE_HULL) return ASH_ERR_RANGE;
+    if (sh->radius < 0 || sh->half_height < 0) return ASH_ERR_RANGE;
+    if (sh->half_extents[0] < 0 || sh->half_extents[1] < 0 || sh->half_extents[2] < 0) return ASH_ERR_RANGE;
+    if (sh->type == ASH_SHAPE_HULL) {
+#ifndef ASH_USE_CCD
+        return ASH_ERR_UNAVAILABLE;
+#else
+        if (!sh->points || sh->point_count < 1 || sh->point_count > 1000000) return ASH_ERR_RANGE;
+        for (k = 0; k < 3 * sh->point_count; k++) if (!ash__finite(sh->points[k])) return ASH_ERR_NOT_FINITE;
+        if (sh->face_count < 0 || (sh->face_count > 0 && !sh->faces)) return ASH_ERR_RANGE;
+        for (k = 0; k < 3 * sh->face_count; k++) if (sh->faces[k] >= (uint32_t)sh->point_count) return ASH_ERR_RANGE;
+#endif
+    }
+    return ASH_OK;
+}
+
+static ash_result ash__check_body(const ash_body_desc *d)
+{
+    double v[13], qn;
+    int k;
+    if (d->shape_count < 0 || d->shape_count > 100000 || (d->shape_count > 0 && !d->shapes)) return ASH_ERR_RANGE;
+    for (k = 0; k < 3; k++) { v[k] = d->position[k]; v[3 + k] = d->velocity[k]; v[6 + k] = d->angular_velocity[k]; v[9 + k] = d->inertia[k]; }
+    v[12] = d->mass;
+    for (k = 0; k < 13; k++) if (!ash__finite(v[k])) return ASH_ERR_NOT_FINITE;
+    for (k = 0; k < 4; k++) if (!ash__finite(d->orientation[k])) return ASH_ERR_NOT_FINITE;
+    if (!ash__finite(d->friction_static) || !ash__finite(d->friction_kinetic) || !ash__finite(d->restitution)) return ASH_ERR_NOT_FINITE;
+    qn = d->orientation[0] * d->orientation[0] + d->orientation[1] * d->orientation[1] + d->orientation[2] * d->orientation[2] + d->orientation[3] * d->orientation[3];
+    if (qn != 0 && fabs(qn - 1) > 1e-6) return ASH_ERR_RANGE;
+    if (d->friction_static < 0 || d->friction_kinetic < 0 || d->friction_kinetic > d->friction_static + 1e-12) return ASH_ERR_RANGE;
+    if (d->restitution < 0 || d->restitution > 1) return ASH_ERR_RANGE;
+    if (d->dynamic && (!(d->mass > 0) || d->inertia[0] < 0 || d->inertia[1] < 0 || d->inertia[2] < 0 || d->path)) return ASH_ERR_RANGE;
+    for (k = 0; k < d->shape_count; k++) {
+        ash_result r = ash__check_shape(&d->shapes[k]);
+        if (r != ASH_OK) return r;
+    }
+    return ASH_OK;
+}
+
+static void ash__feat_push(double *f, int *n, const double p[3], const double nrm[3])
+{
+    double len = ash__norm(nrm);
+    int k;
+    if (f)
+        for (k = 0; k < 3; k++) { f[6 * *n + k] = p[k]; f[6 * *n + 3 + k] = len > 0 ? nrm[k] / len : 0; }
+    (*n)++;
+}
+
+/* Feature points of a shape in its own frame (corners and edge samples of boxes, cap centres
+   and rim samples of cylinders, capsule tips, hull points), at most cap; returns the count. */
+static int ash__shape_features(const ash__shape *sh, double spacing, double *f, int cap)
+{
+    int n = 0, k, e, m;
+    if (sh->type == ASH_SHAPE_BOX) {
+        for (k = 0; k < 8 && n < cap; k++) {
+            double p[3];
+            p[0] = (k & 1 ? 1 : -1) * sh->he[0]; p[1] = (k & 2 ? 1 : -1) * sh->he[1]; p[2] = (k & 4 ? 1 : -1) * sh->he[2];
+            ash__feat_push(f, &n, p, p);
+        }
+        for (e = 0; e < 12; e++) { /* 4 edges along each axis; only thin edges can slip between particles */
+            int ax = e / 4, a1 = (ax + 1) % 3, a2 = (ax + 2) % 3, steps = (int)(2 * sh->he[ax] / spacing);
+            if (sh->he[a1] > spacing && sh->he[a2] > spacing) continue;
+            for (m = 1; m < steps && n < cap; m++) {
+                double p[3], nr[3];
+                p[ax] = -sh->he[ax] + 2 * sh->he[ax] * m / steps;
+                p[a1] = (e & 1 ? 1 : -1) * sh->he[a1]; p[a2] = (e & 2 ? 1 : -1) * sh->he[a2];
+                nr[ax] = 0; nr[a1] = p[a1]; nr[a2] = p[a2];
+                ash__feat_push(f, &n, p, nr);
+            }
+        }
+    } else if (sh->type == ASH_SHAPE_CYLINDER) {
+        int steps = (int)(2 * 3.14159265358979 * sh->r / spacing) + 4;
+        for (e = -1; e <= 1; e += 2) {
+            double p[3], nr[3];
+            p[0] = 0; p[1] = 0; p[2] = e * sh->hh; nr[0] = 0; nr[1] = 0; nr[2] = e;
+            if (n < cap) ash__feat_push(f, &n, p, nr);
+            if (sh->r > spacing) continue; /* a wide cap: particles cannot pass its rim */
+            for (m = 0; m < steps && n < cap; m++) {
+                double a = 2 * 3.14159265358979 * m / steps;
+                p[0] = sh->r * cos(a); p[1] = sh->r * sin(a);
+                nr[0] = cos(a); nr[1] = sin(a); nr[2] = e;
+                ash__feat_push(f, &n, p, nr);
+            }
+        }
+    } else if (sh->type == ASH_SHAPE_CAPSULE) {
+        for (e = -1; e <= 1 && n < cap; e += 2) {
+            double p[3], nr[3];
+            p[0] = 0; p[1] = 0; p[2] = e * (sh->hh + sh->r); nr[0] = 0; nr[1] = 0; nr[2] = e;
+            ash__feat_push(f, &n, p, nr);
+        }
+    } else if (sh->type == ASH_SHAPE_HULL) {
+        double c[3] = {0, 0, 0};
+        for (k = 0; k < sh->npts; k++) for (m = 0; m < 3; m++) c[m] += sh->pts[3 * k + m] / sh->npts;
+        for (k = 0; k < sh->npts && n < cap; k++) {
+            double nr[3];
+            for (m = 0; m < 3; m++) nr[m] = sh->pts[3 * k + m] - c[m];
+            ash__feat_push(f, &n, sh->pts + 3 * k, nr);
+        }
+    }
+    return n;
+}
+
+/* Body-frame features of every shape; with f NULL only counts them. */
+static int ash__body_features(ash_sheet *s, ash__body *b, double *f, int cap)
+{
+    double spacing = 0.5 * (s->hx < s->hy ? s->hx : s->hy);
+    int n = 0, i, k, m;
+    for (i = 0; i < b->nshapes; i++) {
+        const ash__shape *sh = &b->shapes[i];
+        double *base = f ? f + 6 * n : NULL;
+        int c = ash__shape_features(sh, spacing, base, cap - n);
+        for (k = 0; base && k < c; k++) { /* shape frame -> body frame, in place */
+            double p[3], nr[3];
+            ash__mat_vec(sh->R, base + 6 * k, p);
+            ash__mat_vec(sh->R, base + 6 * k + 3, nr);
+            for (m = 0; m < 3; m++) { base[6 * k + m] = p[m] + sh->c[m]; base[6 * k + 3 + m] = nr[m]; }
+        }
+        n += c;
+    }
+    return n;
+}
+
+static void ash__body_free(const ash_allocator *al, ash__body *b)
+{
+    int i;
+    for (i = 0; i < b->nshapes; i++) {
+        ash__free(al, b->shapes[i].pts, sizeof(double) * 3 * (size_t)b->shapes[i].npts);
+        ash__free(al, b->shapes[i].faces, sizeof(uint32_t) * 3 * (size_t)b->shapes[i].nfaces);
+    }
+    ash__free(al, b->shapes, sizeof(ash__shape) * (size_t)b->nshapes);
+    ash__free(al, b->feat, sizeof(double) * 6 * (size_t)b->nfeat);
+}
+
+static ash_result ash__copy_shapes(ash_sheet *s, ash__body *b, const ash_body_desc *d)
+{
+    int i, k;
+    b->shapes = (ash__shape *)ash__alloc(&s->al, sizeof(ash__shape) * (size_t)(d->shape_count ? d->shape_count : 1));
+    if (!b->shapes) return ASH_ERR_NOMEM;
+    memset(b->shapes, 0, sizeof(ash__shape) * (size_t)(d->shape_count ? d->shape_count : 1));
+    for (i = 0; i < d->shape_count; i++) {
+        const ash_shape *in = &d->shapes[i];
+        ash__shape *sh = &b->shapes[i];
+        sh->type = in->type; sh->r = in->radius; sh->hh = in->half_height;
+        for (k = 0; k < 3; k++) { sh->c[k] = in->center[k]; sh->he[k] = in->half_extents[k]; }
+        for (k = 0; k < 9; k++) sh->R[k] = ash__rotation_is_zero(in->rotation) ? (k % 4 == 0) : in->rotation[k];
+        b->nshapes = i + 1;
+        if (in->type != ASH_SHAPE_HULL) continue;
+        sh->pts = (double *)ash__alloc(&s->al, sizeof(double) * 3 * (size_t)in->point_count);
+        if (!sh->pts) return ASH_ERR_NOMEM;
+        memcpy(sh->pts, in->points, sizeof(double) * 3 * (size_t)in->point_count);
+        sh->npts = in->point_count;
+        if (in->face_count > 0) {
+            sh->faces = (uint32_t *)ash__alloc(&s->al, sizeof(uint32_t) * 3 * (size_t)in->face_count);
+            if (!sh->faces) return ASH_ERR_NOMEM;
+            memcpy(sh->faces, in->faces, sizeof(uint32_t) * 3 * (size_t)in->face_count);
+            sh->nfaces = in->face_count;
+        }
+    }
+    return ASH_OK;
+}
+
+static ash_result ash__grow_bodies(ash_sheet *s)
+{
+    int cap = s->bodies_cap ? 2 * s->bodies_cap : 4;
+    ash__body *n;
+    if (s->nbodies < s->bodies_cap) return ASH_OK;
+    n = (ash__body *)ash__alloc(&s->al, sizeof(ash__body) * (size_t)cap);
+    if (!n) return ASH_ERR_NOMEM;
+    if (s->nbodies) memcpy(n, s->bodies, sizeof(ash__body) * (size_t)s->nbodies);
+    ash__free(&s->al, s->bodies, sizeof(ash__body) * (size_t)s->bodies_cap);
+    s->bodies = n;
+    s->bodies_cap = cap;
+    return ASH_OK;
+}
+
+ASHDEF ash_result ash_add_body(ash_sheet *s, const ash_body_desc *d, int *id)
+{
+    ash__body b;
+    ash_result r;
+    int k;
+    if (!s) return ASH_ERR_NULL;
+    if (!d) return ash__fail(s, ASH_ERR_NULL, "ash_add_body: desc is NULL");
+    r = ash__check_body(d);
+    if (r != ASH_OK) return ash__fail(s, r, "ash_add_body: %s", r == ASH_ERR_UNAVAILABLE ? "hull shapes need ASH_USE_CCD (libccd)" : ash_result_string(r));
+    r = ash__grow_bodies(s);
+    if (r != ASH_OK) return ash__fail(s, r, "ash_add_body: out of memory");
+    memset(&b, 0, sizeof b);
+    r = ash__copy_shapes(s, &b, d);
+    if (r == ASH_OK) {
+        b.nfeat = ash__body_features(s, &b, NULL, 1 << 20);
+        b.feat = (double *)ash__alloc(&s->al, sizeof(double) * 6 * (size_t)(b.nfeat ? b.nfeat : 1));
+        if (!b.feat) r = ASH_ERR_NOMEM;
+        else ash__body_features(s, &b, b.feat, b.nfeat);
+    }
+    if (r != ASH_OK) { ash__body_free(&s->al, &b); return ash__fail(s, r, "ash_add_body: out of memory"); }
+    for (k = 0; k < 3; k++) { b.a.pos[k] = d->position[k]; b.a.vel[k] = d->velocity[k]; b.a.w[k] = d->angular_velocity[k]; b.inertia[k] = d->inertia[k]; }
+    for (k = 0; k < 4; k++) b.a.q[k] = d->orientation[k];
+    if (b.a.q[0] == 0 && b.a.q[1] == 0 && b.a.q[2] == 0 && b.a.q[3] == 0) b.a.q[0] = 1;
+    if (d->path) d->path(d->path_user, s->time, b.a.pos, b.a.q);
+    ash__quat_normalize(b.a.q);
+    b.b = b.snap = b.a;
+    b.dynamic = d->dynamic; b.use_gravity = d->use_gravity; b.mass = d->mass;
+    b.path = d->path; b.path_user = d->path_user;
+    b.mus = d->friction_static; b.muk = d->friction_kinetic; b.e = d->restitution;
+    ash__body_pose(&b, &b.a);
+    if (id) *id = s->nbodies;
+    s->bodies[s->nbodies++] = b;
+    return ASH_OK;
+}
+
+ASHDEF int ash_body_count(const ash_sheet *s) { return s ? s->nbodies : 0; }
+
+ASHDEF ash_result ash_get_body(const ash_sheet *s, int id, double pos[3], double quat[4], double vel[3], double angvel[3])
+{
+    const ash__bstate *st;
+    int k;
+    if (!s) return ASH_ERR_NULL;
+    if (id < 0 || id >= s->nbodies) return ASH_ERR_RANGE;
+    st = &s->bodies[id].a;
+    for (k = 0; k < 3; k++) {
+        if (pos) pos[k] = st->pos[k];
+        if (vel) vel[k] = st->vel[k];
+        if (angvel) angvel[k] = st->w[k];
+    }
+    if (quat) for (k = 0; k < 4; k++) quat[k] = st->q[k];
+    return ASH_OK;
+}
+
+ASHDEF double ash_max_penetration(const ash_sheet *s)
+{
+    const ash__buf *b = &s->g.buf[s->cur];
+    double worst = 0, th = s->desc.thickness;
+    int k, q, m;
+    for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
+        size_t i = (size_t)s->g.active[k];
+        double x[3], n[3];
+        x[0] = b->x[i]; x[1] = b->y[i]; x[2] = b->z[i];
+        for (q = 0; q < s->nbodies; q++)
+            for (m = 0; m < s->bodies[q].nshapes; m++) {
+                const ash__shape *sh = &s->bodies[q].shapes[m];
+                double d;
+                if (!ash__box_has(sh->box, x, th)) continue;
+                d = ash__shape_distance(sh, x, th, n);
+                if (th - d > worst && d < 1e299) worst = th - d;
+            }
+    }
+    return worst;
+}
+
+ASHDEF ash_result ash_set_feature_refinement(ash_sheet *s, double distance)
+{
+    if (!s) return ASH_ERR_NULL;
+    if (!ash__finite(distance)) return ash__fail(s, ASH_ERR_NOT_FINITE, "ash_set_feature_refinement: distance is not finite");
+    if (distance < 0) return ash__fail(s, ASH_ERR_RANGE, "ash_set_feature_refinement: distance must be >= 0 m");
+    s->feature_distance = distance;
+    return ASH_OK;
+}
+
+/* --- drawing: world triangles of a body --- */
+
+typedef struct ash__tri_out { float *t; int n, cap; } ash__tri_out;
+
+static void ash__emit_tri(ash__tri_out *o, const double a[3], const double b[3], const double c[3])
+{
+    if (o->t && o->n < o->cap) {
+        float *p = o->t + 9 * o->n;
+        int k;
+        for (k = 0; k < 3; k++) { p[k] = (float)a[k]; p[3 + k] = (float)b[k]; p[6 + k] = (float)c[k]; }
+    }
+    o->n++;
+}
+
+static void ash__to_world(const ash__shape *sh, const double l[3], double w[3])
+{
+    ash__mat_vec(sh->wR, l, w);
+    w[0] += sh->wc[0]; w[1] += sh->wc[1]; w[2] += sh->wc[2];
+}
+
+/* A surface of revolution about the shape's z axis: radius(t) and z(t) for t in [0,1]. */
+static void ash__emit_revolution(ash__tri_out *o, const ash__shape *sh, int seg, int rings, const double *rad, const double *z)
+{
+    int i, j;
+    for (j = 0; j < rings; j++)
+        for (i = 0; i < seg; i++) {
+            double a0 = 2 * 3.14159265358979 * i / seg, a1 = 2 * 3.14159265358979 * (i + 1) / seg;
+            double l[4][3], w[4][3];
+            int k;
+            l[0][0] = rad[j] * cos(a0); l[0][1] = rad[j] * sin(a0); l[0][2] = z[j];
+            l[1][0] = rad[j] * cos(a1); l[1][1] = rad[j] * sin(a1); l[1][2] = z[j];
+            l[2][0] = rad[j + 1] * cos(a1); l[2][1] = rad[j + 1] * sin(a1); l[2][2] = z[j + 1];
+            l[3][0] = rad[j + 1] * cos(a0); l[3][1] = rad[j + 1] * sin(a0); l[3][2] = z[j + 1];
+            for (k = 0; k < 4; k++) ash__to_world(sh, l[k], w[k]);
+            ash__emit_tri(o, w[0], w[1], w[2]);
+            ash__emit_tri(o, w[0], w[2], w[3]);
+        }
+}
+
+static void ash__emit_shape(ash__tri_out *o, const ash__shape *sh, int seg)
+{
+    double rad[34], z[34];
+    int k, j, rings;
+    if (sh->type == ASH_SHAPE_BOX || sh->type == ASH_SHAPE_PLANE) {
+        static const int faces[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+        double c[8][3], he[3];
+        for (k = 0; k < 3; k++) he[k] = sh->type == ASH_SHAPE_PLANE ? (k == 2 ? 0 : 2.0) : sh->he[k];
+        for (k = 0; k < 8; k++) {
+            double l[3];
+            l[0] = (k & 1 ? 1 : -1) * he[0]; l[1] = (k & 2 ? 1 : -1) * he[1]; l[2] = (k & 4 ? 1 : -1) * he[2];
+            ash__to_world(sh, l, c[k]);
+        }
+        for (k = 0; k < 6; k++) {
+            if (sh->type == ASH_SHAPE_PLANE && k != 1) continue;
+            ash__emit_tri(o, c[faces[k][0]], c[faces[k][1]], c[faces[k][2]]);
+            ash__emit_tri(o, c[faces[k][0]], c[faces[k][2]], c[faces[k][3]]);
+        }
+        return;
+    }
+    if (sh->type == ASH_SHAPE_HULL) {
+        for (k = 0; k < sh->nfaces; k++) {
+            double w[3][3];
+            for (j = 0; j < 3; j++) ash__to_world(sh, sh->pts + 3 * sh->faces[3 * k + j], w[j]);
+            ash__emit_tri(o, w[0], w[1], w[2]);
+        }
+        return;
+    }
+    if (sh->type == ASH_SHAPE_CYLINDER) {
+        rad[0] = 0; z[0] = -sh->hh; rad[1] = sh->r; z[1] = -sh->hh;
+        rad[2] = sh->r; z[2] = sh->hh; rad[3] = 0; z[3] = sh->hh;
+        ash__emit_revolution(o, sh, seg, 3, rad, z);
+        return;
+    }
+    /* sphere and capsule: two hemispheres joined by a cylinder (of zero length for a sphere) */
+    rings = 16;
+    for (j = 0; j <= rings; j++) {
+        double a = 3.14159265358979 * j / rings - 0.5 * 3.14159265358979;
+        rad[j + (j > rings / 2)] = sh->r * cos(a);
+        z[j + (j > rings / 2)] = sh->r * sin(a) + (j > rings / 2 ? sh->hh : -sh->hh);
+    }
+    rad[rings / 2 + 1] = sh->r; z[rings / 2 + 1] = sh->hh;
+    ash__emit_revolution(o, sh, seg, rings + 1, rad, z);
+}
+
+ASHDEF int ash_body_triangles(const ash_sheet *s, int id, int segments, float *tris, int cap)
+{
+    ash__tri_out o;
+    int k;
+    if (!s || id < 0 || id >= s->nbodies) return 0;
+    if (segments < 3) segments = 3;
+    if (segments > 256) segments = 256;
+    o.t = tris; o.n = 0; o.cap = cap;
+    for (k = 0; k < s->bodies[id].nshapes; k++) ash__emit_shape(&o, &s->bodies[id].shapes[k], segments);
+    return o.n;
 }
 
 /* >>step ------------------------------------------------------------------------------- */
-
-/* Collision phase hook: filled by the collision section when the scene has obstacles. */
-static void ash__collide(ash_sheet *s, const int32_t *list, int n, double t, double dtf)
-{
-    (void)s; (void)list; (void)n; (void)t; (void)dtf;
-}
 
 /* Collects into g.work the due masses below max_level whose split condition holds in the
    buffer just written. */
@@ -1460,8 +2771,9 @@ static int ash__find_creases(ash_sheet *s, const int32_t *list, int n, int lmin)
         size_t i = (size_t)list[k];
         int lev = g->level[i];
         if (lev < lmin || lev >= s->desc.max_level) continue;
-        if (ash__creased(s, b, i, lev)) g->work[nc++] = (int32_t)i;
+        if (ash__creased(s, b, i, lev)) { g->work[nc++] = (int32_t)i; g->mark[i] = 1; }
     }
+    nc = ash__feature_candidates(s, nc); /* clears the marks */
     return nc;
 }
 
@@ -1482,13 +2794,12 @@ static ash_result ash__refine_batch(ash_sheet *s, ash__batch *bt, int *full)
     for (k = 0; k < bt->nrerun; k++) s->g.mark[s->g.work2[k]] = 0;
     ash__rebuild_lists(s);
     if (r != ASH_OK) return r;
-    if (s->desc.rule == ASH_RULE_CONSISTENT) {
-        ash__compute_masses(s);
-        ash__conserve_momentum(s);
-    }
+    ash__compute_masses(s);
+    if (s->desc.rule == ASH_RULE_CONSISTENT) ash__conserve_momentum(s);
     /* new masses at a finer level shrink the sub-step; re-lumped masses change every
        neighbour's acceleration: both need the whole sub-step again */
     *full = s->finest != old_finest || s->desc.rule == ASH_RULE_CONSISTENT;
+    for (k = 0; k < s->nbodies; k++) *full |= s->bodies[k].dynamic; /* bodies re-integrate from the start */
     return ASH_OK;
 }
 
@@ -1528,7 +2839,9 @@ static ash_result ash__substep(ash_sheet *s, int64_t tau, double t0)
             g = &s->g;
             ash__advance(s, g->work2, bt.nrerun, lmin, tau, h, t, dtf);
             ash__advance_clamps(s, t, dtf);
+            c0 = ash__now(s);
             ash__collide(s, g->work2, bt.nrerun, t, dtf);
+            s->stats.step.collision += ash__now(s) - c0;
             s->stats.backups++;
             bt.ncand = ash__find_creases(s, g->work2, bt.nrerun, lmin);
             s->stats.step.backup += ash__now(s) - r1;
@@ -1600,6 +2913,7 @@ ASHDEF ash_result ash_step(ash_sheet *s)
                              ash_result_string(r));
         }
         s->cur ^= 1;
+        ash__bodies_commit(s);
         tau += (int64_t)1 << (s->desc.max_level - s->finest);
     }
     if (!ash__all_finite(s)) {
@@ -1610,6 +2924,7 @@ ASHDEF ash_result ash_step(ash_sheet *s)
                          s->time);
     }
     s->time = s->snap_time + s->desc.time_step;
+    ash__clear_undo(s);
     s->stats.steps++;
     ash__end_stats(s, t0);
     return ASH_OK;
@@ -1660,8 +2975,9 @@ static int ash__stable_at(const ash_desc *d, double dt0)
             ksum = 8.0 * d->stiffness * ldexp(1.0, l);
             m = m_paper;
         } else {
-            /* a corner mass: 3 springs on a quarter cell, the largest k / m at a level */
-            ksum = 3.0 * d->stiffness;
+            /* the worst lumped mass: at a patch border a mass can be the corner of a single leaf
+               (a quarter cell) and still feel all 8 springs */
+            ksum = 8.0 * d->stiffness;
             m = m_cell * 0.25 * ldexp(1.0, -2 * l);
         }
         w2 = 2.0 * ksum / m;
@@ -1863,6 +3179,11 @@ ASHDEF void ash_destroy(ash_sheet *s)
     ash__free(&al, s->snap_ij, sizeof(int32_t) * 2 * s->snap_cap);
     ash__free(&al, s->snap_state, sizeof(ash_real) * 6 * s->snap_cap);
     ash__free(&al, s->clamps, sizeof(ash__clamp) * (size_t)s->clamp_cap);
+    {
+        int q;
+        for (q = 0; q < s->nbodies; q++) ash__body_free(&al, &s->bodies[q]);
+        ash__free(&al, s->bodies, sizeof(ash__body) * (size_t)s->bodies_cap);
+    }
     ash__free(&al, s, sizeof *s);
 }
 
@@ -1953,6 +3274,7 @@ ASHDEF ash_result ash_refine_region(ash_sheet *s, double u0, double v0, double u
             return ash__fail(s, r, "ash_refine_region: %s; the sheet is unchanged", ash_result_string(r));
         }
     }
+    ash__clear_undo(s);
     s->stats.active_points = s->level_start[ASH_MAX_LEVEL + 1];
     s->stats.finest_level = s->finest;
     s->stats.room = s->g.room;
@@ -2128,7 +3450,7 @@ ASHDEF uint64_t ash_state_hash(const ash_sheet *s)
         size_t i = (size_t)g->active[k];
         int ii, jj, sh = ASH_MAX_LEVEL - g->room;
         int32_t key[2];
-        uint8_t lev = g->level[i], fl = g->flags[i];
+        uint8_t lev = g->level[i], fl = (uint8_t)(g->flags[i] & ASH__FLAG_CLAMPED);
         ash_real st[7];
         ash__ij(g, i, &ii, &jj);
         key[0] = ii << sh; key[1] = jj << sh; /* room-independent coordinates */
@@ -2144,6 +3466,7 @@ ASHDEF uint64_t ash_state_hash(const ash_sheet *s)
         h = ash__fnv(h, &s->clamps[c].j0, sizeof(int));
         h = ash__fnv(h, s->clamps[c].anchor, sizeof s->clamps[c].anchor);
     }
+    for (c = 0; c < s->nbodies; c++) h = ash__fnv(h, &s->bodies[c].a, sizeof s->bodies[c].a);
     h = ash__fnv(h, &s->time, sizeof s->time);
     return h;
 }
@@ -2364,9 +3687,11 @@ ASHDEF ash_result ash_get_cell_levels(const ash_sheet *cs, uint8_t *out, size_t 
 
 ASHDEF size_t ash_get_springs(const ash_sheet *s, ash_spring *out, size_t cap)
 {
-    const ash__grid *g = &s->g;
+    const ash__grid *g;
     size_t n = 0;
     int k, d;
+    if (!s) return 0;
+    g = &s->g;
     for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
         size_t idx = (size_t)g->active[k];
         int lev = g->level[idx], i, j, sp = 1 << (g->room - lev);

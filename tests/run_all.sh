@@ -21,6 +21,8 @@ check "header compiles and runs as C++" "$B/cpp_check"
 for a in 0 1 2 3; do check "accumulation type ASH_ACCUM=$a" "$B/accum_$a"; done
 check "README embedding example" "$B/embed_example"
 count_runner "unit and physics tests" "$B/run_tests"
+check "renderer compiles and runs as C++" "$B/render_cpp_check"
+count_runner "renderer tests" "$B/render_test"
 [ -f tests/run_extra.sh ] && . tests/run_extra.sh
 echo "$passed passed, $failed failed"
 [ "$failed" = 0 ]

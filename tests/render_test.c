@@ -1,0 +1,862 @@
+/* Tests of render/ash_render.h: images are checked by what they must show (where the sheet is,
+   which side is lit, where a marker lands, which colour a refined cell has), not byte for byte.
+   Usage: render_test [filter [outdir]]; with outdir the images are kept there for inspection.
+   Ends with the line "N passed, N failed". */
+#define _POSIX_C_SOURCE 200809L /* popen (video), mkdtemp, clock_gettime; before any header */
+#define ADAPTIVE_SHEET_IMPLEMENTATION
+#include "adaptive_sheet.h"
+#define ASH_RENDER_IMPLEMENTATION
+#include "render/ash_render.h"
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <math.h>
+#include <time.h>
+#include <unistd.h>
+
+/* ---- a tiny runner ---- */
+
+static int t_failed;
+#define CHECK(c) do { if (!(c)) { t_fail(__LINE__, #c); return; } } while (0)
+#define CHECK_MSG(c, ...) do { if (!(c)) { char m_[512]; snprintf(m_, sizeof m_, __VA_ARGS__); \
+    t_fail(__LINE__, m_); return; } } while (0)
+#define CHECK_OK(e) do { int r_ = (int)(e); if (r_ != 0) { char m_[512]; snprintf(m_, sizeof m_, \
+    "%s returned %d (%s)", #e, r_, ashr_result_string((ashr_result)r_)); t_fail(__LINE__, m_); return; } } while (0)
+static void t_fail(int line, const char *what)
+{
+    printf("  FAIL line %d: %s\n", line, what);
+    t_failed = 1;
+}
+
+static char out_dir[512];
+static int keep_files;
+static char written[32][600];
+static int nwritten;
+
+/* A path in the output directory; remembered so that a temporary directory can be emptied. */
+static const char *out_path(const char *name)
+{
+    static char p[600];
+    snprintf(p, sizeof p, "%s/%s", out_dir, name);
+    if (nwritten < 32) {
+        int k;
+        for (k = 0; k < nwritten && strcmp(written[k], p) != 0; k++) {}
+        if (k == nwritten) strcpy(written[nwritten++], p);
+    }
+    return p;
+}
+
+static double now_s(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* ---- fixtures ---- */
+
+typedef struct sheet_fx { ash_sheet *s; ash_mesh m; } sheet_fx;
+
+/* A flat sheet over [0,1]^2 at z = 0 (the default desc), optionally refined in the middle. */
+static int make_sheet(sheet_fx *f, int n, int refine_level)
+{
+    ash_desc d = ash_desc_default();
+    d.nx = d.ny = n;
+    memset(f, 0, sizeof *f);
+    if (ash_create(&d, &f->s) != ASH_OK) return 0;
+    if (refine_level > 0 && ash_refine_region(f->s, 0.4, 0.4, 0.6, 0.6, refine_level) != ASH_OK) return 0;
+    return ash_get_mesh(f->s, &f->m) == ASH_OK;
+}
+static void free_sheet(sheet_fx *f)
+{
+    if (!f->s) return;
+    ash_mesh_free(f->s, &f->m);
+    ash_destroy(f->s);
+    f->s = NULL;
+}
+
+enum { W = 240, H = 160 };
+static const float BG[4] = {0.2f, 0.2f, 0.2f, 1.0f}; /* 51 exactly */
+
+static ashr_renderer *make_renderer(int w, int h, int samples)
+{
+    ashr_desc d = ashr_desc_default();
+    ashr_renderer *r = NULL;
+    d.width = w;
+    d.height = h;
+    d.samples = samples;
+    memcpy(d.background, BG, sizeof BG);
+    return ashr_create(&d, &r) == ASHR_OK ? r : NULL;
+}
+
+/* Looks along -z (from above, side +1) or +z (from below, -1) at the sheet's centre from 2 m,
+   with tan(fov / 2) = 1/2: the view is 2 m tall at z = 0, so in a 240 x 160 image the 1 m sheet
+   covers columns 80..159 and rows 40..119. up_deg turns the camera about its view axis. */
+static void camera_axis(ashr_renderer *r, float side, float up_deg)
+{
+    float eye[3] = {0.5f, 0.5f, 2.0f * side}, at[3] = {0.5f, 0.5f, 0.0f};
+    float up[3] = {(float)sin(up_deg * 3.14159265 / 180), (float)cos(up_deg * 3.14159265 / 180), 0};
+    ashr_set_camera(r, eye, at, up, (float)(2.0 * atan(0.5) * 180.0 / 3.14159265358979), 0.1f, 10.0f);
+}
+
+static const uint8_t *px(const uint8_t *img, int w, int x, int y) { return img + 4 * ((size_t)y * w + x); }
+static double lum(const uint8_t *p) { return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]; }
+static int is_bg(const uint8_t *p) { return abs(p[0] - 51) <= 1 && abs(p[1] - 51) <= 1 && abs(p[2] - 51) <= 1; }
+static int same_rgb(const uint8_t *p, const uint8_t *c) { return p[0] == c[0] && p[1] == c[1] && p[2] == c[2]; }
+
+static ashr_material white_material(void)
+{
+    ashr_material m = ashr_material_default();
+    int k;
+    for (k = 0; k < 3; k++) m.front_rgb[k] = m.back_rgb[k] = 0.9f;
+    m.specular = 0;
+    return m;
+}
+
+/* Mean luminance of the central 40 x 40 pixels. */
+static double centre_lum(const uint8_t *img)
+{
+    double s = 0;
+    int x, y;
+    for (y = H / 2 - 20; y < H / 2 + 20; y++)
+        for (x = W / 2 - 20; x < W / 2 + 20; x++) s += lum(px(img, W, x, y));
+    return s / 1600.0;
+}
+
+/* ---- tests ---- */
+
+static void test_result_strings(void)
+{
+    int k, j;
+    for (k = 0; k < ASHR_RESULT_COUNT; k++) {
+        CHECK(strlen(ashr_result_string((ashr_result)k)) > 1);
+        for (j = 0; j < k; j++) CHECK(strcmp(ashr_result_string((ashr_result)k), ashr_result_string((ashr_result)j)) != 0);
+    }
+    CHECK(strcmp(ashr_result_string(ASHR_RESULT_COUNT), "unknown result code") == 0);
+    CHECK(strcmp(ashr_last_error(NULL), "") == 0);
+}
+
+typedef struct counting { size_t live; int calls, fail_at; } counting;
+static void *c_alloc(void *u, size_t n)
+{
+    counting *c = (counting *)u;
+    if (c->fail_at >= 0 && c->calls++ >= c->fail_at) return NULL;
+    c->live += n;
+    return malloc(n);
+}
+static void c_free(void *u, void *p, size_t n)
+{
+    ((counting *)u)->live -= n;
+    free(p);
+}
+
+static char logged[256];
+static void log_capture(void *user, int level, const char *msg)
+{
+    (void)user;
+    if (level == ASH_LOG_ERROR) snprintf(logged, sizeof logged, "%s", msg);
+}
+
+static void test_create_errors(void)
+{
+    ashr_desc d = ashr_desc_default();
+    ashr_renderer *r = (ashr_renderer *)&d; /* must be set to NULL on failure */
+    CHECK(ashr_create(NULL, &r) == ASHR_ERR_NULL && r == NULL);
+    CHECK(ashr_create(&d, NULL) == ASHR_ERR_NULL);
+    d.width = 0;
+    CHECK(ashr_create(&d, &r) == ASHR_ERR_RANGE && r == NULL);
+    d = ashr_desc_default();
+    d.samples = 3;
+    CHECK(ashr_create(&d, &r) == ASHR_ERR_RANGE);
+    d = ashr_desc_default();
+    d.background[1] = (float)NAN;
+    CHECK(ashr_create(&d, &r) == ASHR_ERR_RANGE);
+    d = ashr_desc_default();
+    d.allocator.alloc = c_alloc; /* half an allocator */
+    CHECK(ashr_create(&d, &r) == ASHR_ERR_RANGE && r == NULL);
+    d = ashr_desc_default();
+    d.width = d.height = 16;
+    d.samples = 0; /* means 1 */
+    CHECK_OK(ashr_create(&d, &r));
+    CHECK(ashr_samples(r) == 1);
+    ashr_destroy(r);
+    ashr_destroy(NULL);
+}
+
+/* A context that cannot be made: far wider than OSMesa's maximum (16384 with llvmpipe). */
+static void test_context_failure(void)
+{
+    ashr_desc d = ashr_desc_default();
+    ashr_renderer *r = NULL;
+    d.width = 100000;
+    d.height = 4;
+    d.log = log_capture;
+    logged[0] = '\0';
+    CHECK(ashr_create(&d, &r) == ASHR_ERR_CONTEXT);
+    CHECK(r == NULL);
+    CHECK_MSG(strstr(logged, "100000") != NULL, "message: '%s'", logged);
+    d.width = d.height = 100000; /* 40 GB: refused before anything is allocated */
+    CHECK(ashr_create(&d, &r) == ASHR_ERR_CONTEXT);
+}
+
+static void test_flat_sheet_region(void)
+{
+    sheet_fx f;
+    ashr_renderer *r = make_renderer(W, H, 1);
+    const uint8_t *img;
+    int x, y, x0 = W, y0 = H, x1 = -1, y1 = -1;
+    CHECK(r && make_sheet(&f, 10, 0));
+    camera_axis(r, 1, 0);
+    CHECK_OK(ashr_begin_frame(r));
+    CHECK_OK(ashr_draw_sheet(r, &f.m, NULL));
+    CHECK_OK(ashr_end_frame(r));
+    img = ashr_pixels(r);
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W; x++)
+            if (!is_bg(px(img, W, x, y))) {
+                if (x < x0) x0 = x;
+                if (x > x1) x1 = x;
+                if (y < y0) y0 = y;
+                if (y > y1) y1 = y;
+            }
+    CHECK_MSG(abs(x0 - 80) <= 2 && abs(x1 - 159) <= 2 && abs(y0 - 40) <= 2 && abs(y1 - 119) <= 2,
+              "sheet covers x %d..%d, y %d..%d; expected 80..159, 40..119", x0, x1, y0, y1);
+    CHECK(is_bg(px(img, W, 0, 0)) && is_bg(px(img, W, W - 1, H - 1)) && is_bg(px(img, W, 60, 80)));
+    CHECK(px(img, W, 0, 0)[3] == 255 && px(img, W, 120, 80)[3] == 255);
+    if (keep_files) ashr_write_png(r, out_path("flat_sheet.png"));
+    ashr_destroy(r);
+    free_sheet(&f);
+}
+
+static void test_front_back(void)
+{
+    sheet_fx f;
+    ashr_renderer *r = make_renderer(W, H, 1);
+    ashr_material white = white_material();
+    double top, bottom;
+    uint8_t front[4], back[4];
+    CHECK(r && make_sheet(&f, 10, 0));
+    /* the same white material on both sides: only the lighting differs */
+    camera_axis(r, 1, 0);
+    ashr_begin_frame(r); ashr_draw_sheet(r, &f.m, &white); ashr_end_frame(r);
+    top = centre_lum(ashr_pixels(r));
+    camera_axis(r, -1, 0);
+    ashr_begin_frame(r); ashr_draw_sheet(r, &f.m, &white); ashr_end_frame(r);
+    bottom = centre_lum(ashr_pixels(r));
+    CHECK_MSG(top > 1.5 * bottom && bottom > 51 + 10, "lit top %.1f, unlit bottom %.1f", top, bottom);
+    /* the default material: warm red front seen from +normal, grey-blue back from below */
+    camera_axis(r, 1, 0);
+    ashr_begin_frame(r); ashr_draw_sheet(r, &f.m, NULL); ashr_end_frame(r);
+    memcpy(front, px(ashr_pixels(r), W, W / 2, H / 2), 4);
+    camera_axis(r, -1, 0);
+    ashr_begin_frame(r); ashr_draw_sheet(r, &f.m, NULL); ashr_end_frame(r);
+    memcpy(back, px(ashr_pixels(r), W, W / 2, H / 2), 4);
+    CHECK_MSG(front[0] > front[1] + 60 && front[0] > front[2] + 60, "front %d %d %d", front[0], front[1], front[2]);
+    CHECK_MSG(back[2] > back[0] + 5 && back[2] >= back[1], "back %d %d %d", back[0], back[1], back[2]);
+    ashr_destroy(r);
+    free_sheet(&f);
+}
+
+/* Centroid of the pixels where want(p) holds; returns their count. */
+static int centroid(const uint8_t *img, int (*want)(const uint8_t *), double *cx, double *cy)
+{
+    int x, y, n = 0;
+    double sx = 0, sy = 0;
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W; x++)
+            if (want(px(img, W, x, y))) { n++; sx += x; sy += y; }
+    *cx = n ? sx / n : -1;
+    *cy = n ? sy / n : -1;
+    return n;
+}
+static int is_green(const uint8_t *p) { return p[1] > 100 && p[1] > 2 * p[0] && p[1] > 2 * p[2]; }
+static int is_blue(const uint8_t *p) { return p[2] > 100 && p[2] > 2 * p[0] && p[2] > 2 * p[1]; }
+
+/* Two markers tell a flip, a rotation and a transpose apart: a green box at material corner
+   (1,1) must land top right, a blue sphere at (1,0) bottom right (rows are top-down). */
+static void draw_markers(ashr_renderer *r, const ash_mesh *m)
+{
+    static const float green[3] = {0, 1, 0}, blue[3] = {0, 0, 1};
+    static const float bc[3] = {0.9f, 0.9f, 0.05f}, bh[3] = {0.05f, 0.05f, 0.05f}, sc[3] = {0.9f, 0.1f, 0.05f};
+    ashr_draw_sheet(r, m, NULL);
+    ashr_draw_box(r, bc, bh, NULL, green);
+    ashr_draw_sphere(r, sc, 0.05f, 16, blue);
+}
+
+static void test_orientation(void)
+{
+    sheet_fx f;
+    ashr_renderer *r = make_renderer(W, H, 4);
+    double gx, gy, bx, by;
+    int ng, nb;
+    CHECK(r && make_sheet(&f, 10, 0));
+    camera_axis(r, 1, 0);
+    CHECK_OK(ashr_begin_frame(r));
+    draw_markers(r, &f.m);
+    CHECK_OK(ashr_end_frame(r));
+    ng = centroid(ashr_pixels(r), is_green, &gx, &gy);
+    nb = centroid(ashr_pixels(r), is_blue, &bx, &by);
+    /* expected (1 m = 80 px, top faces slightly nearer): green ~ (153, 46), blue ~ (153, 113) */
+    CHECK_MSG(ng > 30 && fabs(gx - 153) < 5 && fabs(gy - 47) < 5, "green box: %d px at (%.1f, %.1f)", ng, gx, gy);
+    CHECK_MSG(nb > 30 && fabs(bx - 153) < 5 && fabs(by - 113) < 5, "blue sphere: %d px at (%.1f, %.1f)", nb, bx, by);
+    CHECK_OK(ashr_write_png(r, out_path("orientation.png")));
+    ashr_destroy(r);
+    free_sheet(&f);
+}
+
+/* Counts pixels whose luminance is strictly between background and sheet: edge blends. */
+static int count_blended(const uint8_t *img, double lo, double hi)
+{
+    int k, n = 0;
+    double a = lo + 0.1 * (hi - lo), b = hi - 0.1 * (hi - lo);
+    for (k = 0; k < W * H; k++) {
+        double l = lum(img + 4 * k);
+        if (l > a && l < b) n++;
+    }
+    return n;
+}
+
+static void test_msaa_edges(void)
+{
+    sheet_fx f;
+    ashr_material white = white_material();
+    int s, blended[2];
+    CHECK(make_sheet(&f, 10, 0));
+    for (s = 0; s < 2; s++) {
+        ashr_renderer *r = make_renderer(W, H, s ? 4 : 1);
+        double sheet;
+        CHECK(r);
+        CHECK_MSG(ashr_samples(r) == (s ? 4 : 1) || (s && ashr_samples(r) >= 2), "samples %d", ashr_samples(r));
+        camera_axis(r, 1, 20); /* edges at 20 degrees: every edge pixel is partly covered */
+        ashr_begin_frame(r); ashr_draw_sheet(r, &f.m, &white); ashr_end_frame(r);
+        sheet = lum(px(ashr_pixels(r), W, W / 2, H / 2));
+        blended[s] = count_blended(ashr_pixels(r), 51, sheet);
+        if (keep_files) ashr_write_png(r, out_path(s ? "msaa4.png" : "msaa1.png"));
+        ashr_destroy(r);
+    }
+    /* the perimeter is ~320 pixels long */
+    CHECK_MSG(blended[0] == 0 && blended[1] > 150, "blended edge pixels: %d without MSAA, %d with 4x", blended[0], blended[1]);
+    {
+        ashr_renderer *r = make_renderer(32, 32, 8); /* more than llvmpipe's 4: clamped */
+        CHECK(r && ashr_samples(r) >= 1 && ashr_samples(r) <= 8);
+        CHECK_OK(ashr_begin_frame(r));
+        CHECK_OK(ashr_end_frame(r));
+        ashr_destroy(r);
+    }
+    free_sheet(&f);
+}
+
+/* A refined sheet's mesh has fans at the level borders: rendered from above it has no holes. */
+static void test_refined_sheet_no_holes(void)
+{
+    sheet_fx f;
+    ashr_renderer *r = make_renderer(W, H, 1);
+    ashr_material mat = ashr_material_default();
+    int x, y, holes = 0;
+    CHECK(r && make_sheet(&f, 10, 2));
+    mat.wireframe = 1;
+    camera_axis(r, 1, 0);
+    ashr_begin_frame(r);
+    CHECK_OK(ashr_draw_sheet(r, &f.m, &mat));
+    ashr_end_frame(r);
+    for (y = 42; y < 118; y++)
+        for (x = 82; x < 158; x++) holes += is_bg(px(ashr_pixels(r), W, x, y));
+    CHECK_MSG(holes == 0, "%d background pixels inside the sheet", holes);
+    if (keep_files) ashr_write_png(r, out_path("refined_wire.png"));
+    ashr_destroy(r);
+    free_sheet(&f);
+}
+
+static void test_wireframe(void)
+{
+    sheet_fx f;
+    ashr_renderer *r = make_renderer(W, H, 1);
+    ashr_material mat = ashr_material_default();
+    int pass, k, dark[2];
+    CHECK(r && make_sheet(&f, 10, 0));
+    camera_axis(r, 1, 0);
+    for (pass = 0; pass < 2; pass++) {
+        mat.wireframe = pass;
+        mat.wire_rgb[0] = mat.wire_rgb[1] = mat.wire_rgb[2] = 0;
+        ashr_begin_frame(r); ashr_draw_sheet(r, &f.m, &mat); ashr_end_frame(r);
+        dark[pass] = 0;
+        for (k = 0; k < W * H; k++) {
+            const uint8_t *p = ashr_pixels(r) + 4 * k;
+            dark[pass] += p[0] < 8 && p[1] < 8 && p[2] < 8;
+        }
+    }
+    /* 10 + 10 grid lines and 9 diagonals, each ~80 px */
+    CHECK_MSG(dark[0] == 0 && dark[1] > 1000, "black pixels: %d without, %d with the overlay", dark[0], dark[1]);
+    ashr_destroy(r);
+    free_sheet(&f);
+}
+
+/* Each helper viewed from above must show its +z-facing part lit by the key light: with the
+   winding reversed, two-sided lighting would flip its normals and leave it dark. */
+static void test_scenery_helpers(void)
+{
+    static const float white[3] = {0.9f, 0.9f, 0.9f};
+    static const float c[3] = {0.5f, 0.5f, 0.0f}, half[3] = {0.25f, 0.25f, 0.25f};
+    static const float ca[3] = {0.2f, 0.5f, 0.0f}, cb[3] = {0.8f, 0.5f, 0.0f}, xaxis[3] = {1, 0, 0}, zaxis[3] = {0, 0, 2};
+    static const float cbase[3] = {0.5f, 0.5f, -0.3f};
+    static const float quad_ccw[12] = {0.2f, 0.2f, 0, 0.8f, 0.2f, 0, 0.8f, 0.8f, 0, 0.2f, 0.8f, 0};
+    static const float quad_cw[12] = {0.2f, 0.2f, 0, 0.2f, 0.8f, 0, 0.8f, 0.8f, 0, 0.8f, 0.2f, 0};
+    float rot[9];
+    double a = 30 * 3.14159265 / 180;
+    ashr_renderer *r = make_renderer(W, H, 1);
+    int shape;
+    CHECK(r);
+    rot[0] = (float)cos(a); rot[1] = (float)sin(a); rot[2] = 0;
+    rot[3] = -(float)sin(a); rot[4] = (float)cos(a); rot[5] = 0;
+    rot[6] = 0; rot[7] = 0; rot[8] = 1;
+    camera_axis(r, 1, 0);
+    for (shape = 0; shape < 8; shape++) {
+        const uint8_t *p;
+        ashr_begin_frame(r);
+        switch (shape) {
+        case 0: CHECK_OK(ashr_draw_sphere(r, c, 0.3f, 32, white)); break;
+        case 1: CHECK_OK(ashr_draw_box(r, c, half, NULL, white)); break;
+        case 2: CHECK_OK(ashr_draw_box(r, c, half, rot, white)); break;
+        case 3: CHECK_OK(ashr_draw_cylinder(r, cbase, zaxis, 0.25f, 0.6f, 24, white)); break;
+        case 4: CHECK_OK(ashr_draw_cylinder(r, ca, xaxis, 0.2f, 0.6f, 24, white)); break;
+        case 5: CHECK_OK(ashr_draw_capsule(r, ca, cb, 0.2f, 24, white)); break;
+        case 6: CHECK_OK(ashr_draw_plane(r, quad_ccw, white)); break;
+        default: CHECK_OK(ashr_draw_plane(r, quad_cw, white)); break;
+        }
+        ashr_end_frame(r);
+        p = px(ashr_pixels(r), W, W / 2, H / 2);
+        CHECK_MSG(lum(p) > 180, "shape %d: centre luminance %.1f (%d %d %d)", shape, lum(p), p[0], p[1], p[2]);
+        if (shape == 0) {
+            /* the sphere's outline: radius 0.3 m at 2 m is ~24.6 px */
+            CHECK(!is_bg(px(ashr_pixels(r), W, W / 2 + 22, H / 2)) && is_bg(px(ashr_pixels(r), W, W / 2 + 27, H / 2)));
+            CHECK(!is_bg(px(ashr_pixels(r), W, W / 2, H / 2 - 22)) && is_bg(px(ashr_pixels(r), W, W / 2, H / 2 - 27)));
+        }
+    }
+    ashr_destroy(r);
+}
+
+static void test_draw_errors(void)
+{
+    static const float e[3] = {0, 0, 1}, t[3] = {0, 0, 0}, up[3] = {0, 1, 0}, rgb[3] = {1, 1, 1};
+    static const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    static const uint32_t bad[3] = {0, 1, 3};
+    sheet_fx f;
+    ashr_renderer *r = make_renderer(32, 32, 1);
+    float nan3[3] = {0, (float)NAN, 0};
+    ashr_material mat = ashr_material_default();
+    CHECK(r && make_sheet(&f, 4, 0));
+    CHECK(ashr_draw_sheet(r, &f.m, NULL) == ASHR_ERR_STATE);
+    CHECK(ashr_end_frame(r) == ASHR_ERR_STATE);
+    CHECK(ashr_set_camera(r, e, e, up, 40, 0.1f, 10) == ASHR_ERR_RANGE);
+    CHECK(ashr_set_camera(r, e, t, e, 40, 0.1f, 10) == ASHR_ERR_RANGE); /* up along the view */
+    CHECK(ashr_set_camera(r, e, t, up, 180, 0.1f, 10) == ASHR_ERR_RANGE);
+    CHECK(ashr_set_camera(r, e, t, up, 40, 0, 10) == ASHR_ERR_RANGE);
+    CHECK(ashr_set_camera(r, nan3, t, up, 40, 0.1f, 10) == ASHR_ERR_RANGE);
+    CHECK(strlen(ashr_last_error(r)) > 0);
+    CHECK(ashr_set_light(r, 3, e, rgb) == ASHR_ERR_RANGE);
+    CHECK(ashr_set_light(r, ASHR_LIGHT_KEY, t, rgb) == ASHR_ERR_RANGE);
+    CHECK_OK(ashr_set_light(r, ASHR_LIGHT_AMBIENT, NULL, rgb));
+    CHECK_OK(ashr_begin_frame(r));
+    CHECK(ashr_draw_sheet(r, NULL, NULL) == ASHR_ERR_NULL);
+    mat.shininess = 200; /* GL would raise GL_INVALID_VALUE */
+    CHECK(ashr_draw_sheet(r, &f.m, &mat) == ASHR_ERR_RANGE);
+    mat = ashr_material_default();
+    mat.front_rgb[2] = (float)NAN;
+    CHECK(ashr_draw_sheet(r, &f.m, &mat) == ASHR_ERR_RANGE);
+    CHECK(ashr_draw_triangles(r, pos, 3, bad, 1, rgb) == ASHR_ERR_RANGE);
+    CHECK_MSG(strstr(ashr_last_error(r), "index 3") != NULL, "%s", ashr_last_error(r));
+    CHECK(ashr_draw_triangles(r, pos, 3, bad, -1, rgb) == ASHR_ERR_RANGE);
+    CHECK(ashr_draw_sphere(r, t, 0.1f, 2, rgb) == ASHR_ERR_RANGE);
+    CHECK(ashr_draw_sphere(r, t, -1, 8, rgb) == ASHR_ERR_RANGE);
+    CHECK(ashr_draw_capsule(r, t, t, 0.1f, 8, rgb) == ASHR_ERR_RANGE);
+    CHECK(ashr_draw_cylinder(r, t, t, 0.1f, 1, 8, rgb) == ASHR_ERR_RANGE);
+    CHECK(ashr_draw_box(r, nan3, e, NULL, rgb) == ASHR_ERR_RANGE);
+    CHECK_OK(ashr_end_frame(r));
+    ashr_destroy(r);
+    free_sheet(&f);
+}
+
+/* Two renderers, interleaved: each keeps its own context, buffer and clear colour. */
+static void test_two_renderers(void)
+{
+    ashr_desc d = ashr_desc_default();
+    ashr_renderer *a = NULL, *b = NULL;
+    d.width = d.height = 16;
+    d.background[0] = 1; d.background[1] = 0; d.background[2] = 0;
+    CHECK_OK(ashr_create(&d, &a));
+    d.background[0] = 0; d.background[2] = 1;
+    d.samples = 1;
+    CHECK_OK(ashr_create(&d, &b));
+    ashr_begin_frame(a); ashr_end_frame(a);
+    ashr_begin_frame(b); ashr_end_frame(b);
+    CHECK(ashr_pixels(a)[0] == 255 && ashr_pixels(a)[2] == 0);
+    CHECK(ashr_pixels(b)[0] == 0 && ashr_pixels(b)[2] == 255);
+    ashr_destroy(a);
+    CHECK_OK(ashr_begin_frame(b));
+    CHECK_OK(ashr_end_frame(b));
+    CHECK(ashr_pixels(b)[2] == 255);
+    ashr_destroy(b);
+}
+
+static void test_allocator(void)
+{
+    static const float c[3] = {0.5f, 0.5f, 0}, rgb[3] = {1, 1, 1};
+    counting cnt = {0, 0, -1};
+    ashr_desc d = ashr_desc_default();
+    ashr_renderer *r = NULL;
+    int k;
+    d.width = d.height = 32;
+    d.allocator.alloc = c_alloc;
+    d.allocator.free = c_free;
+    d.allocator.user = &cnt;
+    CHECK_OK(ashr_create(&d, &r));
+    ashr_begin_frame(r);
+    for (k = 0; k < 2; k++) { /* the scratch vertices, then the scratch indices, fail to grow */
+        cnt.calls = 0;
+        cnt.fail_at = k;
+        CHECK(ashr_draw_sphere(r, c, 0.2f, 16, rgb) == ASHR_ERR_NOMEM);
+    }
+    cnt.fail_at = -1;
+    for (k = 0; k < 3; k++) CHECK_OK(ashr_draw_sphere(r, c, 0.2f, 8 << k, rgb)); /* grows the scratch */
+    ashr_end_frame(r);
+    CHECK(cnt.live > 0);
+    ashr_destroy(r);
+    CHECK_MSG(cnt.live == 0, "%lu bytes still live", (unsigned long)cnt.live);
+    for (k = 0; k < 2; k++) { /* the renderer, then its colour buffer, fails */
+        cnt.calls = 0;
+        cnt.fail_at = k;
+        CHECK(ashr_create(&d, &r) == ASHR_ERR_NOMEM && r == NULL);
+        CHECK(cnt.live == 0);
+    }
+}
+
+static void test_png_roundtrip(void)
+{
+    sheet_fx f;
+    ashr_renderer *r = make_renderer(W, H, 4);
+    uint8_t *img = NULL, small[3 * 32], *back = NULL;
+    int w, h, k, y;
+    CHECK(r && make_sheet(&f, 10, 0));
+    camera_axis(r, 1, 0);
+    ashr_begin_frame(r); draw_markers(r, &f.m); ashr_end_frame(r);
+    CHECK_OK(ashr_write_png(r, out_path("roundtrip.png")));
+    CHECK_OK(ashr_png_read(out_path("roundtrip.png"), &img, &w, &h, NULL));
+    CHECK(w == W && h == H);
+    CHECK(memcmp(img, ashr_pixels(r), (size_t)W * H * 4) == 0);
+    ashr_png_free(img, w, h, NULL);
+    /* a 5 x 3 image whose rows are 32 bytes apart, the last 12 of each garbage */
+    for (k = 0; k < 3 * 32; k++) small[k] = (uint8_t)(k * 7 + 3); /* alpha varies: an RGBA file */
+    CHECK_OK(ashr_png_write(out_path("stride.png"), small, 5, 3, 32));
+    CHECK_OK(ashr_png_read(out_path("stride.png"), &back, &w, &h, NULL));
+    CHECK(w == 5 && h == 3);
+    for (y = 0; y < 3; y++) CHECK(memcmp(back + 20 * y, small + 32 * y, 20) == 0);
+    ashr_png_free(back, w, h, NULL);
+    CHECK(ashr_png_write(out_path("x.png"), small, 5, 3, 19) == ASHR_ERR_RANGE);
+    CHECK(ashr_png_read("/nonexistent/dir/x.png", &back, &w, &h, NULL) == ASHR_ERR_IO && back == NULL);
+    CHECK(ashr_png_write("/nonexistent/dir/x.png", small, 5, 3, 32) == ASHR_ERR_IO);
+    CHECK(ashr_write_obj(out_path("notpng.obj"), &f.m) == ASHR_OK);
+    CHECK(ashr_png_read(out_path("notpng.obj"), &back, &w, &h, NULL) == ASHR_ERR_PNG && back == NULL);
+    ashr_destroy(r);
+    free_sheet(&f);
+}
+
+static void test_obj_export(void)
+{
+    sheet_fx f;
+    FILE *in;
+    char line[256];
+    int nv = 0, nvn = 0, nvt = 0, nf = 0, bad = 0;
+    CHECK(make_sheet(&f, 10, 2));
+    CHECK(f.m.triangle_count > 2 * 81); /* refined: more than the 10 x 10 grid's triangles */
+    CHECK_OK(ashr_write_obj(out_path("sheet.obj"), &f.m));
+    CHECK((in = fopen(out_path("sheet.obj"), "r")) != NULL);
+    while (fgets(line, sizeof line, in)) {
+        unsigned a[9];
+        float x, y, z;
+        if (sscanf(line, "v %f %f %f", &x, &y, &z) == 3) {
+            /* %.9g round-trips floats exactly */
+            bad += nv >= f.m.vertex_count || x != f.m.positions[3 * nv] || z != f.m.positions[3 * nv + 2];
+            nv++;
+        } else if (!strncmp(line, "vn ", 3)) nvn++;
+        else if (!strncmp(line, "vt ", 3)) nvt++;
+        else if (!strncmp(line, "f ", 2)) {
+            int ok = sscanf(line, "f %u/%u/%u %u/%u/%u %u/%u/%u", a, a + 1, a + 2, a + 3, a + 4, a + 5, a + 6, a + 7, a + 8) == 9;
+            int k;
+            for (k = 0; ok && k < 3; k++)
+                ok = a[3 * k] == a[3 * k + 1] && a[3 * k] == a[3 * k + 2] && nf < f.m.triangle_count &&
+                     a[3 * k] == f.m.indices[3 * nf + k] + 1;
+            bad += !ok;
+            nf++;
+        }
+    }
+    fclose(in);
+    CHECK_MSG(nv == f.m.vertex_count && nvn == nv && nvt == nv && nf == f.m.triangle_count && bad == 0,
+              "v %d vn %d vt %d f %d (mesh %d, %d), %d bad lines", nv, nvn, nvt, nf, f.m.vertex_count, f.m.triangle_count, bad);
+    free_sheet(&f);
+}
+
+static void test_ply_export(void)
+{
+    sheet_fx f;
+    FILE *in;
+    char line[256];
+    int nv = -1, nf = -1, has_level = 0, body = 0, vlines = 0, flines = 0, bad = 0, in_header = 1;
+    CHECK(make_sheet(&f, 10, 2));
+    CHECK_OK(ashr_write_ply(out_path("sheet.ply"), &f.m));
+    CHECK((in = fopen(out_path("sheet.ply"), "r")) != NULL);
+    CHECK(fgets(line, sizeof line, in) && !strcmp(line, "ply\n"));
+    while (fgets(line, sizeof line, in)) {
+        if (in_header) {
+            sscanf(line, "element vertex %d", &nv);
+            sscanf(line, "element face %d", &nf);
+            has_level |= !strcmp(line, "property uchar level\n");
+            in_header = strcmp(line, "end_header\n") != 0;
+            continue;
+        }
+        if (body < nv) {
+            float v[8];
+            unsigned level;
+            bad += sscanf(line, "%f %f %f %f %f %f %f %f %u", v, v + 1, v + 2, v + 3, v + 4, v + 5, v + 6, v + 7, &level) != 9 ||
+                   level != f.m.levels[body] || v[6] != f.m.uvs[2 * body];
+            vlines++;
+        } else {
+            unsigned n, a, b, c;
+            int t = body - nv;
+            bad += sscanf(line, "%u %u %u %u", &n, &a, &b, &c) != 4 || n != 3 || t >= f.m.triangle_count ||
+                   a != f.m.indices[3 * t] || c != f.m.indices[3 * t + 2];
+            flines++;
+        }
+        body++;
+    }
+    fclose(in);
+    CHECK_MSG(nv == f.m.vertex_count && nf == f.m.triangle_count && has_level, "header: %d vertices, %d faces", nv, nf);
+    CHECK_MSG(vlines == nv && flines == nf && bad == 0, "%d vertex lines, %d face lines, %d bad", vlines, flines, bad);
+    free_sheet(&f);
+}
+
+static void test_level_palette(void)
+{
+    uint8_t a[3], b[3];
+    int l, m;
+    for (l = 0; l <= 10; l++) {
+        ashr_level_colour(l, a);
+        for (m = 0; m < l; m++) {
+            ashr_level_colour(m, b);
+            CHECK(!same_rgb(a, b));
+            CHECK_MSG(lum(a) < lum(b), "level %d not darker than level %d", l, m);
+        }
+    }
+    ashr_level_colour(-3, a); ashr_level_colour(0, b); CHECK(same_rgb(a, b));
+    ashr_level_colour(42, a); ashr_level_colour(10, b); CHECK(same_rgb(a, b));
+    ashr_level_colour(0, a);
+    CHECK(lum(a) > 240); /* level 0 light */
+}
+
+/* The map of a sheet refined by hand: every cell's pixels must mostly show the colour of its
+   level in ash_get_cell_levels (springs cross some of them), and never another level's. */
+static void test_refinement_map(void)
+{
+    enum { MW = 420, MH = 320 };
+    static uint8_t img[MW * MH * 4];
+    static int match[64 * 64], other[64 * 64], total[64 * 64];
+    sheet_fx f;
+    uint8_t *levels;
+    ash_spring *springs;
+    size_t ns;
+    int cw, ch, rc[4], x, y, l, worst = 1000, i, maxl;
+    uint8_t c0[3];
+    CHECK(make_sheet(&f, 10, 2));
+    /* and a level-1 strip off the diagonal, so a flip or transpose of the map is seen */
+    CHECK_OK(ash_refine_region(f.s, 0.7, 0.75, 0.95, 0.8, 1));
+    CHECK_OK(ash_get_cell_levels(f.s, NULL, 0, &cw, &ch));
+    CHECK(cw <= 64 && ch <= 64);
+    levels = (uint8_t *)malloc((size_t)cw * ch);
+    ns = ash_get_springs(f.s, NULL, 0);
+    springs = (ash_spring *)malloc(ns * sizeof *springs);
+    CHECK(levels && springs);
+    CHECK_OK(ash_get_cell_levels(f.s, levels, (size_t)cw * ch, &cw, &ch));
+    CHECK(ash_get_springs(f.s, springs, ns) == ns);
+    /* the hand refinement: the centre cell at level 2, a corner cell at level 0 */
+    CHECK(levels[(ch / 2) * cw + cw / 2] == 2 && levels[0] == 0 && levels[cw * ch - 1] == 0);
+    CHECK(levels[(int)(0.78 * ch) * cw + (int)(0.85 * cw)] == 1 && levels[(int)(0.95 * ch) * cw + (int)(0.78 * cw)] == 0);
+    maxl = ash_get_desc(f.s).max_level;
+    CHECK_OK(ashr_refinement_map(levels, cw, ch, springs, ns, maxl, MW, MH, img, 1));
+    CHECK_OK(ashr_refinement_map_rect(cw, ch, MW, MH, 1, rc));
+    CHECK(rc[2] - rc[0] == rc[3] - rc[1]); /* square cells, square domain */
+    memset(match, 0, sizeof match); memset(other, 0, sizeof other); memset(total, 0, sizeof total);
+    for (y = rc[1]; y < rc[3]; y++)
+        for (x = rc[0]; x < rc[2]; x++) {
+            /* the documented mapping: u to the right, v up */
+            double u = (x + 0.5 - rc[0]) / (rc[2] - rc[0]), v = (rc[3] - (y + 0.5)) / (rc[3] - rc[1]);
+            int ci = (int)(u * cw), cj = (int)(v * ch), k = cj * cw + ci;
+            const uint8_t *p = px(img, MW, x, y);
+            total[k]++;
+            for (l = 0; l <= 10; l++) {
+                uint8_t c[3];
+                ashr_level_colour(l, c);
+                if (same_rgb(p, c)) { if (l == levels[k]) match[k]++; else other[k]++; }
+            }
+        }
+    for (i = 0; i < cw * ch; i++) {
+        CHECK_MSG(other[i] == 0, "cell %d (level %d) shows another level's colour", i, levels[i]);
+        if (100 * match[i] / total[i] < worst) worst = 100 * match[i] / total[i];
+    }
+    CHECK_MSG(worst >= 25, "a cell shows its level's colour in only %d%% of its pixels", worst);
+    ashr_level_colour(0, c0);
+    CHECK(same_rgb(px(img, MW, rc[0] + 2, rc[3] - 4), c0) || same_rgb(px(img, MW, rc[0] + 4, rc[3] - 2), c0));
+    /* the springs: the row of level-0 masses at v = 1/9 is a dark line between masses */
+    {
+        int row = (int)floor(rc[3] - (1.0 / 9.0) * (rc[3] - rc[1])), dark = 0, n = 0;
+        for (x = rc[0] + 5; x < rc[0] + (rc[2] - rc[0]) / 3; x++, n++) dark += lum(px(img, MW, x, row)) < lum(c0) - 60;
+        CHECK_MSG(dark == n, "%d of %d pixels of a spring line are dark", dark, n);
+    }
+    /* the legend: a swatch of each level 0..max_level and dark text, right of the plot */
+    for (l = 0; l <= maxl; l++) {
+        uint8_t c[3];
+        int n = 0;
+        ashr_level_colour(l, c);
+        for (y = 0; y < MH; y++)
+            for (x = rc[2] + 2; x < MW; x++) n += same_rgb(px(img, MW, x, y), c);
+        CHECK_MSG(n >= 50, "legend swatch of level %d: %d pixels", l, n);
+    }
+    {
+        int ink = 0;
+        for (y = 0; y < MH; y++)
+            for (x = rc[2] + 2; x < MW; x++) ink += lum(px(img, MW, x, y)) < 60;
+        CHECK_MSG(ink > 4 * 60, "legend text: %d dark pixels", ink);
+    }
+    if (keep_files) ashr_png_write(out_path("refinement_map.png"), img, MW, MH, MW * 4);
+    CHECK(ashr_refinement_map(levels, cw, ch, springs, ns, 11, MW, MH, img, 1) == ASHR_ERR_RANGE);
+    CHECK(ashr_refinement_map(levels, cw, ch, springs, ns, 3, 20, 20, img, 1) == ASHR_ERR_RANGE);
+    CHECK(ashr_refinement_map(levels, cw, ch, NULL, 5, 3, MW, MH, img, 1) == ASHR_ERR_NULL);
+    free(levels);
+    free(springs);
+    free_sheet(&f);
+}
+
+static void test_compose_grid(void)
+{
+    uint8_t tiles[3][4 * 3 * 4], out[8 * 6 * 4];
+    const uint8_t *list[3];
+    static const uint8_t want[4][3] = {{255, 0, 0}, {0, 255, 0}, {0, 0, 255}, {255, 255, 255}};
+    int t, k, x, y;
+    for (t = 0; t < 3; t++) {
+        for (k = 0; k < 12; k++) { memcpy(tiles[t] + 4 * k, want[t], 3); tiles[t][4 * k + 3] = 255; }
+        list[t] = tiles[t];
+    }
+    CHECK_OK(ashr_compose_grid(list, 3, 4, 3, 2, out));
+    for (y = 0; y < 6; y++)
+        for (x = 0; x < 8; x++) CHECK_MSG(same_rgb(px(out, 8, x, y), want[(y / 3) * 2 + x / 4]), "pixel %d %d", x, y);
+    CHECK(ashr_compose_grid(list, 0, 4, 3, 2, out) == ASHR_ERR_RANGE);
+}
+
+static void test_video(void)
+{
+    enum { VW = 65, VH = 48 }; /* odd width: padded to even by ffmpeg's filter */
+    static uint8_t frame[VW * VH * 4];
+    ashr_video *v = NULL;
+    ashr_result res;
+    FILE *f;
+    long size;
+    int k, i;
+    CHECK(ashr_video_open("/nonexistent/dir/x.mp4", VW, VH, 10, NULL, &v) != ASHR_OK && v == NULL);
+    res = ashr_video_open(out_path("clip.mp4"), VW, VH, 10, NULL, &v);
+    if (res == ASHR_ERR_UNAVAILABLE) {
+        CHECK(system("command -v ffmpeg >/dev/null 2>&1") != 0); /* popen is compiled in here */
+        printf("  note ffmpeg not found: video skipped\n");
+        return;
+    }
+    CHECK_OK(res);
+    for (k = 0; k < 10; k++) {
+        for (i = 0; i < VW * VH; i++) {
+            frame[4 * i] = (uint8_t)(25 * k); frame[4 * i + 1] = (uint8_t)i; frame[4 * i + 2] = 128; frame[4 * i + 3] = 255;
+        }
+        CHECK_OK(ashr_video_write(v, frame));
+    }
+    CHECK_OK(ashr_video_close(v));
+    CHECK((f = fopen(out_path("clip.mp4"), "rb")) != NULL);
+    fseek(f, 0, SEEK_END);
+    size = ftell(f);
+    fclose(f);
+    CHECK_MSG(size > 500, "clip.mp4 is %ld bytes", size);
+}
+
+/* Timing of the brief's case: 1024 x 768, 4x MSAA, a 73 x 73 mesh (5329 vertices, 10368
+   triangles), made wavy so it is not a trivial plane; and PNG writing of that frame. The sheet
+   is 73 x 73 at level 0 rather than start_level 3 (the same mesh size), because start_level 3
+   currently trips the assertion undo_n < undo_cap in ash_create. */
+static void test_timing(void)
+{
+    sheet_fx f;
+    ashr_desc d = ashr_desc_default();
+    ashr_renderer *r = NULL;
+    int k, frames = 10, bgpix = 0;
+    double t0, t_frame, t_png;
+    float eye[3] = {0.5f, -0.5f, 0.9f}, at[3] = {0.5f, 0.5f, 0}, up[3] = {0, 0, 1};
+    CHECK(make_sheet(&f, 73, 0));
+    CHECK(f.m.vertex_count == 73 * 73);
+    for (k = 0; k < f.m.vertex_count; k++) {
+        float *p = f.m.positions + 3 * k, *n = f.m.normals + 3 * k;
+        double dx = 0.72 * cos(9 * p[0]) * cos(7 * p[1]), dy = -0.56 * sin(9 * p[0]) * sin(7 * p[1]);
+        double len = sqrt(1 + dx * dx + dy * dy);
+        p[2] = 0.08f * (float)(sin(9 * p[0]) * cos(7 * p[1]));
+        n[0] = (float)(-dx / len); n[1] = (float)(-dy / len); n[2] = (float)(1 / len);
+    }
+    d.width = 1024; d.height = 768; d.samples = 4;
+    CHECK_OK(ashr_create(&d, &r));
+    ashr_set_camera(r, eye, at, up, 45, 0.05f, 20);
+    ashr_begin_frame(r); ashr_draw_sheet(r, &f.m, NULL); ashr_end_frame(r); /* warm-up */
+    t0 = now_s();
+    for (k = 0; k < frames; k++) {
+        CHECK_OK(ashr_begin_frame(r));
+        CHECK_OK(ashr_draw_sheet(r, &f.m, NULL));
+        CHECK_OK(ashr_end_frame(r));
+    }
+    t_frame = (now_s() - t0) / frames;
+    t0 = now_s();
+    for (k = 0; k < 3; k++) CHECK_OK(ashr_write_png(r, out_path("timing.png")));
+    t_png = (now_s() - t0) / 3;
+    for (k = 0; k < 1024 * 768; k++) {
+        const uint8_t *p = ashr_pixels(r) + 4 * k;
+        bgpix += p[0] == 235 && p[1] == 235 && p[2] == 235; /* default background 0.92 */
+    }
+    CHECK_MSG(bgpix < 1024 * 768 * 3 / 5, "the sheet covers little of the frame (%d background pixels)", bgpix);
+    printf("  note 1024x768 %dx MSAA frame of a 73x73 mesh: %.1f ms\n", ashr_samples(r), 1e3 * t_frame);
+    printf("  note PNG write of that frame (level 1, SUB): %.1f ms\n", 1e3 * t_png);
+    CHECK(t_frame < 1.0);
+    ashr_destroy(r);
+    free_sheet(&f);
+}
+
+/* ---- main ---- */
+
+#define TESTS(X) X(test_result_strings) X(test_create_errors) X(test_context_failure) \
+    X(test_flat_sheet_region) X(test_front_back) X(test_orientation) X(test_msaa_edges) \
+    X(test_refined_sheet_no_holes) X(test_wireframe) X(test_scenery_helpers) X(test_draw_errors) \
+    X(test_two_renderers) X(test_allocator) X(test_png_roundtrip) X(test_obj_export) \
+    X(test_ply_export) X(test_level_palette) X(test_refinement_map) X(test_compose_grid) \
+    X(test_video) X(test_timing)
+
+int main(int argc, char **argv)
+{
+    int passed = 0, failed = 0, k;
+    const char *filter = argc > 1 ? argv[1] : "";
+    if (argc > 2) {
+        snprintf(out_dir, sizeof out_dir, "%s", argv[2]);
+        keep_files = 1;
+    } else {
+        snprintf(out_dir, sizeof out_dir, "/tmp/ash_render_test_XXXXXX");
+        if (!mkdtemp(out_dir)) { perror("mkdtemp"); return 2; }
+    }
+#define RUN(fn) if (strstr(#fn, filter)) { double t_ = now_s(); t_failed = 0; fn(); \
+        if (t_failed) failed++; else passed++; \
+        printf("%s %s (%.2f s)\n", t_failed ? "FAIL" : "ok  ", #fn, now_s() - t_); fflush(stdout); }
+    TESTS(RUN)
+#undef RUN
+    if (!keep_files) {
+        for (k = 0; k < nwritten; k++) remove(written[k]);
+        rmdir(out_dir);
+    }
+    printf("%d passed, %d failed\n", passed, failed);
+    return failed ? 1 : 0;
+}
