@@ -52,22 +52,27 @@
                             area of an unrefined one and 2^l times its stretch stiffness: this is
                             the paper's rule, kept as the default, and measured by make bench.
        ASH_RULE_CONSISTENT  the sheet keeps its mass per area and stretch stiffness however far
-                            it refines. Derivation: a sheet of width W strained by e carries
-                            (W / h) parallel springs each pulling k e h, a force W k e that does
-                            not depend on the spacing h; so a 2D network keeps its stretch
-                            stiffness when k is the same at every level. Mass per area is kept by
-                            giving each mass its lumped share of the area of the adaptive mesh
-                            (each leaf cell gives a quarter of its area to each corner; a corner
-                            that is not a mass passes its share to the two or four masses it is
-                            interpolated from), so masses quarter per level and the total is
-                            always exactly M. Then omega^2 = k / m grows 4x per level and the
-                            sub-step halves: omega dt is the same at every level. A dashpot of
-                            fixed c would damp the finest modes at a rate that grows 4x per
-                            level, which explicit Euler can follow only with dt ~ h^2; we use
-                            c / 2^l so the damping time constant shrinks with the sub-step.
-                            Refinement events conserve linear momentum: after masses are
-                            re-lumped the velocities of the masses whose mass changed get one
-                            common correction.
+                            it refines, and its forces are reciprocal. Derivation: a sheet of
+                            width W strained by e carries (W / h) parallel springs each pulling
+                            k e h, a force W k e that does not depend on the spacing h; so a 2D
+                            network keeps its stretch stiffness when k is the same at every
+                            level. Mass per area is kept by giving each mass its lumped share of
+                            the area of the adaptive mesh (each leaf cell gives a quarter of its
+                            area to each corner; a corner that is not a mass passes its share to
+                            the two or four masses it is interpolated from), so masses quarter per
+                            level and the total is always exactly M. The springs are those of the
+                            leaf cells (two diagonals each; edges cut at every neighbour's
+                            corner, so every piece of sheet is spanned once); a spring end that is
+                            not a mass passes its force to the masses it is interpolated from, so
+                            every force has its reaction and the forces are the gradient of one
+                            elastic energy. All masses move at the finest sub-step (one rate):
+                            omega^2 = k / m grows 4x per level and the sub-step halves, so
+                            omega dt is the same at every level. A dashpot of fixed c would damp
+                            the finest modes at a rate that grows 4x per level, which explicit
+                            Euler can follow only with dt ~ h^2; a level-m spring uses c / 2^m so
+                            the damping time constant shrinks with the sub-step. Refinement events
+                            conserve linear momentum: after masses are re-lumped the velocities
+                            of the masses whose mass changed get one common correction.
 
      Split condition (Section 3.1). At a mass at level l, for each pair of opposite springs
      (left/right, down/up, both diagonal pairs) the angle by which they deviate from a straight
@@ -83,7 +88,8 @@
      does, and count it.) If the refinement makes a level finer than any before, the sub-step
      shrinks, so the whole sub-step is re-run for every active mass at the new size.
 
-     Rules at the border between levels (the paper leaves them open; these are tested):
+     Rules at the border between levels under the paper's rule (the paper leaves them open;
+     these are tested; the consistent rule above uses the leaf-cell springs instead):
        - A mass at level l feels the springs to its 8 level-l lattice neighbours and no others.
        - A neighbour that is an active mass (at any level) is used as it is.
        - A lattice point that is not active is a virtual point, interpolated from the level
@@ -94,7 +100,10 @@
          and a fine mass at the edge of a patch pulls on virtual points that move with the coarse
          masses. Forces across a border are therefore one-sided and total momentum is not
          exactly conserved while a sheet is refined (ash_momentum shows the drift; tests report
-         it); on a uniform grid every spring acts equally on both ends.
+         it); on a uniform grid every spring acts equally on both ends. Measured consequence:
+         one-sided forces are not the gradient of an energy, and an adaptive sheet keeps some
+         motion that drag cannot remove (a sheet on a box: ~0.1 J against 1e-6 J under the
+         consistent rule; tests/test_collide.c prints both).
 
      Time stepping. One ash_step advances T = time_step. Level 0 takes `substeps` sub-steps of
      T / substeps; level l takes 2^l times as many. Explicit (forward) Euler, as in the paper:
@@ -569,6 +578,9 @@ typedef struct ash__undo {
     uint8_t room, old_level;
 } ash__undo;
 
+/* A spring of the consistent rule: grid indices of its ends (masses or virtual points). */
+typedef struct ash__spring { double rest, damping; int32_t a, b; uint8_t level, diag; } ash__spring;
+
 /* The flattened grid: everything whose size depends on the room. */
 typedef struct ash__grid {
     int room, core_w, core_h, pad, stride, rows;
@@ -585,6 +597,9 @@ typedef struct ash__grid {
     int32_t *leaf;           /* leaf cells (i, j, level), built on demand for feature tests */
     float *leaf_box;         /* their bounds at the end of the current sub-step */
     int nleaf, leaf_valid;
+    struct ash__spring *springs; /* consistent rule: the springs of the adaptive mesh */
+    int nsprings, springs_valid;
+    ash_real *fx, *fy, *fz;  /* consistent rule: scattered spring forces */
     int32_t *hash_start, *hash_items; /* uniform grid over leaf bounds: cell -> leaves */
     int hash_dim[3], hash_items_n;
     double hash_lo[3], hash_cell;
@@ -706,10 +721,11 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
 {
     size_t n = g->nodes, c = g->core_nodes, off = 0, nbuf = explicit_pending ? 9u : 6u;
     size_t reals = sizeof(ash_real) * n, ints = sizeof(int32_t) * c;
-    size_t sizes[40], count = 0, k;
+    size_t sizes[48], count = 0, k;
     unsigned char *base;
     double total_d = (double)n * (3.0 + 4.0 * sizeof(ash_real) + 2.0 * nbuf * sizeof(ash_real)) +
-                     (double)c * (31.0 * sizeof(int32_t) + 6.0 * sizeof(float) + sizeof(ash__undo)) + 64.0 * 40;
+                     (double)c * (31.0 * sizeof(int32_t) + 6.0 * sizeof(float) + sizeof(ash__undo) + 5.0 * sizeof(ash__spring)) +
+                     3.0 * (double)n * sizeof(ash_real) + 64.0 * 44;
     if (total_d > (double)((size_t)-1) / 2) return ASH_ERR_SIZE;
     sizes[count++] = n;                 /* level */
     sizes[count++] = n;                 /* flags */
@@ -723,8 +739,11 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     sizes[count++] = sizeof(ash__undo) * c;
     sizes[count++] = sizeof(int32_t) * 3 * c;
     sizes[count++] = sizeof(float) * 6 * c;
+    sizes[count++] = sizeof(ash__spring) * (4 * c + 4 * (size_t)(g->core_w + g->core_h)); /* springs */
+    sizes[count++] = reals; sizes[count++] = reals; sizes[count++] = reals; /* fx fy fz */
     sizes[count++] = sizeof(int32_t) * (4 * c + 2); /* hash cells */
     sizes[count++] = sizeof(int32_t) * 16 * c;      /* hash items */
+    ASH_ASSERT(count <= sizeof sizes / sizeof sizes[0]);
     g->block_size = 0;
     for (k = 0; k < count; k++) g->block_size += (sizes[k] + 63u) & ~(size_t)63u;
     g->block = ash__alloc(al, g->block_size);
@@ -763,11 +782,17 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     ASH__CARVE(g->undo, ash__undo);
     ASH__CARVE(g->leaf, int32_t);
     ASH__CARVE(g->leaf_box, float);
+    ASH__CARVE(g->springs, ash__spring);
+    ASH__CARVE(g->fx, ash_real);
+    ASH__CARVE(g->fy, ash_real);
+    ASH__CARVE(g->fz, ash_real);
     ASH__CARVE(g->hash_start, int32_t);
     ASH__CARVE(g->hash_items, int32_t);
 #undef ASH__CARVE
     g->nleaf = 0;
     g->leaf_valid = 0;
+    g->nsprings = 0;
+    g->springs_valid = 0;
     g->undo_cap = c;
     memset(g->level, ASH__OUTSIDE, n);
     memset(g->flags, 0, n);
@@ -975,6 +1000,7 @@ static void ash__rebuild_lists(ash_sheet *s)
     ash__grid *g = &s->g;
     int n = ash__tree_inorder(g, g->active), k, l, counts[ASH_MAX_LEVEL + 2];
     g->leaf_valid = 0;
+    g->springs_valid = 0;
     memset(counts, 0, sizeof counts);
     for (k = 0; k < n; k++) counts[g->level[g->active[k]]]++;
     s->level_start[0] = 0;
@@ -1033,6 +1059,35 @@ static void ash__state_at(const ash_sheet *s, const ash__buf *b, int i, int j, d
     for (k = 0; k < 6; k++) out[k] = acc[k] * w;
 }
 
+/* Masses (with weights) that lattice point (i, j) is made of: itself if active, else the masses
+   its virtual point is interpolated from. Weights of repeated masses are merged. */
+typedef struct ash__mix { int n; size_t idx[32]; double w[32]; } ash__mix;
+
+static void ash__mix_add(const ash_sheet *s, ash__mix *m, int i, int j, double w)
+{
+    const ash__grid *g = &s->g;
+    size_t idx = ash__idx(g, i, j);
+    int t, k, sp;
+    if (ash__active(g, idx)) {
+        for (k = 0; k < m->n; k++)
+            if (m->idx[k] == idx) { m->w[k] += w; return; }
+        if (m->n < 32) { m->idx[m->n] = idx; m->w[m->n++] = w; }
+        return;
+    }
+    t = ash__ctz(i, g->room);
+    k = ash__ctz(j, g->room);
+    if (k < t) t = k;
+    sp = 1 << t;
+    if (((i >> t) & 1) && ((j >> t) & 1)) {
+        ash__mix_add(s, m, i - sp, j - sp, w * 0.25); ash__mix_add(s, m, i + sp, j - sp, w * 0.25);
+        ash__mix_add(s, m, i + sp, j + sp, w * 0.25); ash__mix_add(s, m, i - sp, j + sp, w * 0.25);
+    } else if ((i >> t) & 1) {
+        ash__mix_add(s, m, i - sp, j, w * 0.5); ash__mix_add(s, m, i + sp, j, w * 0.5);
+    } else {
+        ash__mix_add(s, m, i, j - sp, w * 0.5); ash__mix_add(s, m, i, j + sp, w * 0.5);
+    }
+}
+
 /* State of the lattice neighbour of idx in direction d at level lev; 0 if outside the sheet. */
 static int ash__neighbour(const ash_sheet *s, const ash__buf *b, size_t idx, int lev, int d,
                           double out[6])
@@ -1053,6 +1108,20 @@ static int ash__neighbour(const ash_sheet *s, const ash__buf *b, size_t idx, int
 }
 
 /* >>forces ----------------------------------------------------------------------------- */
+
+/* Adds the user's external force on the mass at idx to f. */
+static void ash__external_force(const ash_sheet *s, const ash__buf *b, size_t idx, double m, double t, double f[3])
+{
+    double pos[3], vel[3], fe[3] = {0, 0, 0}, u, v;
+    int i, j;
+    ash__ij(&s->g, idx, &i, &j);
+    u = (double)i / (double)(s->g.core_w - 1);
+    v = (double)j / (double)(s->g.core_h - 1);
+    pos[0] = b->x[idx]; pos[1] = b->y[idx]; pos[2] = b->z[idx];
+    vel[0] = b->vx[idx]; vel[1] = b->vy[idx]; vel[2] = b->vz[idx];
+    s->desc.force(s->desc.force_user, u, v, m, pos, vel, t, fe);
+    f[0] += fe[0]; f[1] += fe[1]; f[2] += fe[2];
+}
 
 /* Acceleration of the mass at idx (level lev) from the state in b at time t: its level's 8
    springs, gravity and the external force. Springs whose ends coincide have no direction and
@@ -1086,13 +1155,8 @@ static int ash__accel(const ash_sheet *s, const ash__buf *b, size_t idx, int lev
     ASH__ACC_ADD(fy, m * (s->desc.gravity[1] - s->desc.drag * pvy));
     ASH__ACC_ADD(fz, m * (s->desc.gravity[2] - s->desc.drag * pvz));
     if (s->desc.force) {
-        double pos[3], vel[3], fe[3] = {0, 0, 0}, u, v;
-        int i, j;
-        ash__ij(g, idx, &i, &j);
-        u = (double)i / (double)(g->core_w - 1);
-        v = (double)j / (double)(g->core_h - 1);
-        pos[0] = px; pos[1] = py; pos[2] = pz; vel[0] = pvx; vel[1] = pvy; vel[2] = pvz;
-        s->desc.force(s->desc.force_user, u, v, m, pos, vel, t, fe);
+        double fe[3] = {0, 0, 0};
+        ash__external_force(s, b, idx, m, t, fe);
         ASH__ACC_ADD(fx, fe[0]); ASH__ACC_ADD(fy, fe[1]); ASH__ACC_ADD(fz, fe[2]);
     }
     a[0] = ASH__ACC_GET(fx) * im;
@@ -1102,6 +1166,8 @@ static int ash__accel(const ash_sheet *s, const ash__buf *b, size_t idx, int lev
 }
 
 /* >>integrate -------------------------------------------------------------------------- */
+
+static void ash__advance_consistent(ash_sheet *s, double t, double dtf);
 
 /* Moves the masses of list[0..n) one sub-step (tau -> tau + h ticks, dtf seconds) from the
    current buffer into the other. A mass at level l is due (feels forces) when tau is a multiple
@@ -1114,6 +1180,7 @@ static void ash__advance(ash_sheet *s, const int32_t *list, int n, int lmin, int
     ash__buf *b = &g->buf[s->cur ^ 1];
     int L = s->desc.max_level, expl = ash__is_explicit(s), k;
     int64_t evals = 0;
+    if (s->desc.rule == ASH_RULE_CONSISTENT) { ash__advance_consistent(s, t, dtf); return; }
     for (k = 0; k < n; k++) {
         size_t i = (size_t)list[k];
         int lev = g->level[i];
@@ -1484,6 +1551,195 @@ static void ash__save_masses(ash_sheet *s)
     ash__grid *g = &s->g;
     int k, n = s->level_start[ASH_MAX_LEVEL + 1];
     for (k = 0; k < n; k++) g->mass_old[g->active[k]] = g->mass[g->active[k]];
+}
+
+/* >>springs (consistent rule) ---------------------------------------------------------- */
+
+/* Under the consistent rule the springs come from the leaf cells of the adaptive mesh: each
+   leaf has its two diagonals, and its edges are cut at every corner of a neighbouring leaf, so
+   each piece of the sheet is spanned once. An end that is not a mass is a virtual point; its
+   share of the spring's force goes to the masses it is interpolated from (the same weights as
+   its position). Every spring therefore acts equally and oppositely on the masses it joins:
+   forces are the gradient of one elastic energy, and momentum and energy behave as on a uniform
+   grid. All masses move at the finest sub-step (a single rate): the paper's multirate stepping
+   exists to give its equal particles the time response of lighter ones, which consistent masses
+   already have. A level-m piece (length h / 2^m) has stiffness k and dashpot c / 2^m. */
+
+static void ash__spring_emit(ash_sheet *s, int ai, int aj, int bi, int bj, int diag)
+{
+    ash__grid *g = &s->g;
+    int len = diag ? (bi - ai > 0 ? bi - ai : ai - bi) : (bi - ai) + (bj - aj), m = g->room;
+    ash__spring *sp = &g->springs[g->nsprings++];
+    double dx = (bi - ai) * ldexp(1.0, -g->room) * s->hx, dy = (bj - aj) * ldexp(1.0, -g->room) * s->hy;
+    while (len > 1) { len >>= 1; m--; }
+    sp->a = (int32_t)ash__idx(g, ai, aj);
+    sp->b = (int32_t)ash__idx(g, bi, bj);
+    sp->level = (uint8_t)m;
+    sp->diag = (uint8_t)diag;
+    sp->rest = sqrt(dx * dx + dy * dy);
+    sp->damping = s->desc.damping * ldexp(1.0, -m);
+}
+
+/* One straight edge from (i, j) along (di, dj) for n units, cut at every marked corner. */
+static void ash__spring_edge(ash_sheet *s, int i, int j, int di, int dj, int n)
+{
+    int t, pi = i, pj = j;
+    for (t = 1; t <= n; t++) {
+        int qi = i + di * t, qj = j + dj * t;
+        if (t < n && !s->g.mark[ash__idx(&s->g, qi, qj)]) continue;
+        ash__spring_emit(s, pi, pj, qi, qj, 0);
+        pi = qi; pj = qj;
+    }
+}
+
+static void ash__mark_corners(ash_sheet *s, void *ctx, int i, int j, int lev)
+{
+    int sp = 1 << (s->g.room - lev);
+    (void)ctx;
+    s->g.mark[ash__idx(&s->g, i, j)] = 1;
+    s->g.mark[ash__idx(&s->g, i + sp, j)] = 1;
+    s->g.mark[ash__idx(&s->g, i + sp, j + sp)] = 1;
+    s->g.mark[ash__idx(&s->g, i, j + sp)] = 1;
+}
+
+/* A leaf emits its diagonals, its bottom and left edges, and its top and right edges only on the
+   sheet's outline: every interior edge is shared with a neighbour that emits it. */
+static void ash__spring_leaf(ash_sheet *s, void *ctx, int i, int j, int lev)
+{
+    int sp = 1 << (s->g.room - lev);
+    (void)ctx;
+    ash__spring_emit(s, i, j, i + sp, j + sp, 1);
+    ash__spring_emit(s, i + sp, j, i, j + sp, 1);
+    ash__spring_edge(s, i, j, 1, 0, sp);
+    ash__spring_edge(s, i, j, 0, 1, sp);
+    if (j + sp == s->g.core_h - 1) ash__spring_edge(s, i, j + sp, 1, 0, sp);
+    if (i + sp == s->g.core_w - 1) ash__spring_edge(s, i + sp, j, 0, 1, sp);
+}
+
+static void ash__unmark_corners(ash_sheet *s, void *ctx, int i, int j, int lev)
+{
+    int sp = 1 << (s->g.room - lev);
+    (void)ctx;
+    s->g.mark[ash__idx(&s->g, i, j)] = 0;
+    s->g.mark[ash__idx(&s->g, i + sp, j)] = 0;
+    s->g.mark[ash__idx(&s->g, i + sp, j + sp)] = 0;
+    s->g.mark[ash__idx(&s->g, i, j + sp)] = 0;
+}
+
+static void ash__ensure_springs(ash_sheet *s)
+{
+    if (s->g.springs_valid) return;
+    s->g.nsprings = 0;
+    ash__walk_leaves(s, NULL, ash__mark_corners);
+    ash__walk_leaves(s, NULL, ash__spring_leaf);
+    ash__walk_leaves(s, NULL, ash__unmark_corners);
+    s->g.springs_valid = 1;
+}
+
+/* Adds force f to lattice point q: to the mass itself, or spread over the masses it is
+   interpolated from. */
+static void ash__spring_scatter(ash_sheet *s, size_t q, const double f[3])
+{
+    ash__grid *g = &s->g;
+    ash__mix mx;
+    int i, j, k;
+    if (ash__active(g, q)) { g->fx[q] += f[0]; g->fy[q] += f[1]; g->fz[q] += f[2]; return; }
+    mx.n = 0;
+    ash__ij(g, q, &i, &j);
+    ash__mix_add(s, &mx, i, j, 1.0);
+    for (k = 0; k < mx.n; k++) {
+        g->fx[mx.idx[k]] += mx.w[k] * f[0];
+        g->fy[mx.idx[k]] += mx.w[k] * f[1];
+        g->fz[mx.idx[k]] += mx.w[k] * f[2];
+    }
+}
+
+static void ash__spring_state(const ash_sheet *s, const ash__buf *b, size_t q, double out[6])
+{
+    int i, j;
+    if (ash__active(&s->g, q)) {
+        out[0] = b->x[q]; out[1] = b->y[q]; out[2] = b->z[q];
+        out[3] = b->vx[q]; out[4] = b->vy[q]; out[5] = b->vz[q];
+        return;
+    }
+    ash__ij(&s->g, q, &i, &j);
+    ash__state_at(s, b, i, j, out);
+}
+
+/* Force of one spring on its end a (end b receives the opposite); returns its elastic energy. */
+static double ash__spring_force(const ash_sheet *s, const ash__buf *b, const ash__spring *sp, double f[3])
+{
+    double pa[6], pb[6], d[3], len, ext, rate, mag, L = sp->rest;
+    double k = s->desc.stiffness, c = sp->damping;
+    int m;
+    ash__spring_state(s, b, (size_t)sp->a, pa);
+    ash__spring_state(s, b, (size_t)sp->b, pb);
+    for (m = 0; m < 3; m++) d[m] = pb[m] - pa[m];
+    len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    f[0] = f[1] = f[2] = 0;
+    ext = len - L;
+    if (!(len > 0)) return 0.5 * k * ext * ext; /* coincident ends: no direction, no force */
+    for (m = 0; m < 3; m++) d[m] /= len;
+    rate = (pb[3] - pa[3]) * d[0] + (pb[4] - pa[4]) * d[1] + (pb[5] - pa[5]) * d[2];
+    mag = k * ext + c * rate;
+    for (m = 0; m < 3; m++) f[m] = mag * d[m];
+    return 0.5 * k * ext * ext;
+}
+
+/* Spring forces of the whole sheet from buffer b into g->fx/fy/fz of the active masses. */
+static void ash__spring_forces(ash_sheet *s, const ash__buf *b)
+{
+    ash__grid *g = &s->g;
+    int k, n = s->level_start[ASH_MAX_LEVEL + 1];
+    ash__ensure_springs(s);
+    for (k = 0; k < n; k++) { size_t i = (size_t)g->active[k]; g->fx[i] = g->fy[i] = g->fz[i] = 0; }
+    for (k = 0; k < g->nsprings; k++) {
+        double f[3], r[3];
+        ash__spring_force(s, b, &g->springs[k], f);
+        ash__spring_scatter(s, (size_t)g->springs[k].a, f);
+        r[0] = -f[0]; r[1] = -f[1]; r[2] = -f[2];
+        ash__spring_scatter(s, (size_t)g->springs[k].b, r);
+    }
+    s->stats.spring_evals += g->nsprings;
+}
+
+/* One single-rate sub-step of every active mass under the consistent rule. */
+static void ash__advance_consistent(ash_sheet *s, double t, double dtf)
+{
+    ash__grid *g = &s->g;
+    const ash__buf *a = &g->buf[s->cur];
+    ash__buf *b = &g->buf[s->cur ^ 1];
+    int k, n = s->level_start[ASH_MAX_LEVEL + 1], expl = ash__is_explicit(s);
+    ash__spring_forces(s, a);
+    for (k = 0; k < n; k++) {
+        size_t i = (size_t)g->active[k];
+        double m = g->mass[i], im = g->inv_mass[i], f[3], v[3], acc[3];
+        int q;
+        if (g->flags[i] & ASH__FLAG_CLAMPED) continue;
+        v[0] = a->vx[i]; v[1] = a->vy[i]; v[2] = a->vz[i];
+        f[0] = g->fx[i]; f[1] = g->fy[i]; f[2] = g->fz[i];
+        for (q = 0; q < 3; q++) f[q] += m * (s->desc.gravity[q] - s->desc.drag * v[q]);
+        if (s->desc.force) ash__external_force(s, a, i, m, t, f);
+        for (q = 0; q < 3; q++) acc[q] = f[q] * im * dtf;
+        if (!expl) for (q = 0; q < 3; q++) v[q] += acc[q];
+        b->x[i] = a->x[i] + v[0] * dtf; b->y[i] = a->y[i] + v[1] * dtf; b->z[i] = a->z[i] + v[2] * dtf;
+        if (expl) for (q = 0; q < 3; q++) v[q] += acc[q];
+        b->vx[i] = v[0]; b->vy[i] = v[1]; b->vz[i] = v[2];
+        if (b->px) b->px[i] = b->py[i] = b->pz[i] = 0;
+    }
+}
+
+/* Elastic energy of the consistent rule's springs. */
+static double ash__spring_energy(ash_sheet *s)
+{
+    long double e = 0;
+    int k;
+    ash__ensure_springs(s);
+    for (k = 0; k < s->g.nsprings; k++) {
+        double f[3];
+        e += ash__spring_force(s, &s->g.buf[s->cur], &s->g.springs[k], f);
+    }
+    return (double)e;
 }
 
 /* >>rollback --------------------------------------------------------------------------- */
@@ -1882,35 +2138,6 @@ static void ash__body_point_velocity(const ash__body *b, const double x[3], doub
    mass / density), so the areas of any set of points add up to the area they cover. */
 static double ash__point_area(const ash_sheet *s, size_t idx) { return s->g.area[idx]; }
 
-/* Masses (with weights) that lattice point (i, j) is made of: itself if active, else the masses
-   its virtual point is interpolated from. Weights of repeated masses are merged. */
-typedef struct ash__mix { int n; size_t idx[32]; double w[32]; } ash__mix;
-
-static void ash__mix_add(const ash_sheet *s, ash__mix *m, int i, int j, double w)
-{
-    const ash__grid *g = &s->g;
-    size_t idx = ash__idx(g, i, j);
-    int t, k, sp;
-    if (ash__active(g, idx)) {
-        for (k = 0; k < m->n; k++)
-            if (m->idx[k] == idx) { m->w[k] += w; return; }
-        if (m->n < 32) { m->idx[m->n] = idx; m->w[m->n++] = w; }
-        return;
-    }
-    t = ash__ctz(i, g->room);
-    k = ash__ctz(j, g->room);
-    if (k < t) t = k;
-    sp = 1 << t;
-    if (((i >> t) & 1) && ((j >> t) & 1)) {
-        ash__mix_add(s, m, i - sp, j - sp, w * 0.25); ash__mix_add(s, m, i + sp, j - sp, w * 0.25);
-        ash__mix_add(s, m, i + sp, j + sp, w * 0.25); ash__mix_add(s, m, i - sp, j + sp, w * 0.25);
-    } else if ((i >> t) & 1) {
-        ash__mix_add(s, m, i - sp, j, w * 0.5); ash__mix_add(s, m, i + sp, j, w * 0.5);
-    } else {
-        ash__mix_add(s, m, i, j - sp, w * 0.5); ash__mix_add(s, m, i, j + sp, w * 0.5);
-    }
-}
-
 /* Removes the approaching normal velocity of a relative velocity vr (with restitution) and
    applies Coulomb friction: sticks while |vt| <= mu_s dvn, else slides with mu_k dvn taken off.
    Returns the normal speed change dvn. */
@@ -2064,17 +2291,34 @@ static void ash__leaf_corners(const ash_sheet *s, const ash__buf *b, int l, doub
 }
 
 static void ash__hash_build(ash_sheet *s, double margin);
+struct ash__body;
+static void ash__feature_bounds(const struct ash__body *bd, double box[6]);
+static void ash__all_feature_bounds(const ash_sheet *s, double box[6]);
 
 /* Bounds of every leaf cell at the end of the sub-step, binned for point queries within
    `margin`. */
 static void ash__leaf_boxes(ash_sheet *s, const ash__buf *b, double margin)
 {
-    int l, k, m;
+    int l, k, m, q, nb = 0;
+    double fbox[64][6], reach[ASH_MAX_LEVEL + 1];
     ash__ensure_leaves(s);
+    for (q = 0; q < s->nbodies && nb < 64; q++)
+        if (s->bodies[q].near && s->bodies[q].nfeat) ash__feature_bounds(&s->bodies[q], fbox[nb++]);
+    if (nb == 64 || s->nbodies > 64) { nb = 1; ash__all_feature_bounds(s, fbox[0]); }
+    for (l = 0; l <= ASH_MAX_LEVEL; l++) reach[l] = 2.0 * (s->hx + s->hy) * ldexp(1.0, -l) + margin;
     for (l = 0; l < s->g.nleaf; l++) {
         double P[4][6];
         int ci[4], cj[4];
         float *bx = s->g.leaf_box + 6 * l;
+        const int32_t *lf = s->g.leaf + 3 * l;
+        /* a leaf whose first corner is far from every feature cannot touch one: its extent is
+           at most its diagonal stretched 2x; such leaves get an empty box and stay out of the hash */
+        ash__state_at(s, b, lf[0], lf[1], P[0]);
+        for (q = 0; q < nb && !ash__box_has(fbox[q], P[0], reach[lf[2]]); q++) continue;
+        if (q == nb) {
+            for (m = 0; m < 3; m++) { bx[m] = 1e30f; bx[3 + m] = -1e30f; }
+            continue;
+        }
         ash__leaf_corners(s, b, l, P, ci, cj);
         for (m = 0; m < 3; m++) {
             double lo = P[0][m], hi = P[0][m];
@@ -2106,7 +2350,7 @@ static void ash__hash_build(ash_sheet *s, double margin)
     double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300}, cell;
     int l, k, pass, cap_cells = 4 * (int)g->core_nodes, cap_items = 16 * (int)g->core_nodes;
     for (l = 0; l < g->nleaf; l++)
-        for (k = 0; k < 3; k++) {
+        for (k = 0; k < 3 && g->leaf_box[6 * l] <= g->leaf_box[6 * l + 3]; k++) {
             if (g->leaf_box[6 * l + k] < lo[k]) lo[k] = g->leaf_box[6 * l + k];
             if (g->leaf_box[6 * l + 3 + k] > hi[k]) hi[k] = g->leaf_box[6 * l + 3 + k];
         }
@@ -2124,6 +2368,7 @@ static void ash__hash_build(ash_sheet *s, double margin)
             g->hash_cell = cell;
             for (l = 0; l < g->nleaf && items <= cap_items; l++) {
                 int a[3], b[3];
+                if (g->leaf_box[6 * l] > g->leaf_box[6 * l + 3]) continue;
                 ash__hash_range(g, g->leaf_box + 6 * l, margin, a, b);
                 items += (double)(b[0] - a[0] + 1) * (b[1] - a[1] + 1) * (b[2] - a[2] + 1);
             }
@@ -2136,6 +2381,7 @@ static void ash__hash_build(ash_sheet *s, double margin)
         if (pass == 0) memset(g->hash_start, 0, sizeof(int32_t) * (size_t)(ncell + 1));
         for (l = 0; l < g->nleaf; l++) {
             int a[3], b[3], x, y, z;
+            if (g->leaf_box[6 * l] > g->leaf_box[6 * l + 3]) continue;
             ash__hash_range(g, g->leaf_box + 6 * l, margin, a, b);
             for (z = a[2]; z <= b[2]; z++)
                 for (y = a[1]; y <= b[1]; y++)
@@ -2253,6 +2499,31 @@ static void ash__feature_world(const double R[9], const double pos[3], const dou
     ash__mat_vec(R, lf, f);
     f[0] += pos[0]; f[1] += pos[1]; f[2] += pos[2];
     if (n) ash__mat_vec(R, lf + 3, n);
+}
+
+/* Bounds of a body's feature points this sub-step. */
+static void ash__feature_bounds(const ash__body *bd, double box[6])
+{
+    int f, m;
+    for (m = 0; m < 3; m++) { box[m] = 1e300; box[3 + m] = -1e300; }
+    for (f = 0; f < bd->nfeat; f++) {
+        double x[3];
+        ash__feature_world(bd->R, bd->b.pos, bd->feat + 6 * f, x, NULL);
+        for (m = 0; m < 3; m++) { if (x[m] < box[m]) box[m] = x[m]; if (x[m] > box[3 + m]) box[3 + m] = x[m]; }
+    }
+}
+
+/* Bounds of the features of every body near the sheet (for scenes with very many bodies). */
+static void ash__all_feature_bounds(const ash_sheet *s, double box[6])
+{
+    int q, m;
+    for (m = 0; m < 3; m++) { box[m] = 1e300; box[3 + m] = -1e300; }
+    for (q = 0; q < s->nbodies; q++) {
+        double b[6];
+        if (!s->bodies[q].near || !s->bodies[q].nfeat) continue;
+        ash__feature_bounds(&s->bodies[q], b);
+        for (m = 0; m < 3; m++) { if (b[m] < box[m]) box[m] = b[m]; if (b[3 + m] > box[3 + m]) box[3 + m] = b[3 + m]; }
+    }
 }
 
 static void ash__features_vs_sheet(ash_sheet *s, ash__body *bd, const double sheet_box[6])
@@ -3415,6 +3686,7 @@ ASHDEF void ash_energy(const ash_sheet *s, double *kinetic, double *gravity, dou
             ee += 0.25L * s->k[lev] * ext * ext;
         }
     }
+    if (s->desc.rule == ASH_RULE_CONSISTENT) ee = ash__spring_energy((ash_sheet *)s); /* each spring once */
     if (kinetic) *kinetic = (double)ke;
     if (gravity) *gravity = (double)pe;
     if (elastic) *elastic = (double)ee;

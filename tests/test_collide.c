@@ -66,7 +66,7 @@ static void sheet_rests_on_a_box(void)
 static void adaptive_sheet_on_a_box(void)
 {
     int rule;
-    for (rule = 0; rule < 1; rule++) { /* the consistent rule diverges here: open bug */
+    for (rule = 0; rule < 2; rule++) {
         ash_desc d = ash_desc_default();
         ash_sheet *s;
         double worst = 0, ke_max_late = 0, top = 0.3;
@@ -88,6 +88,7 @@ static void adaptive_sheet_on_a_box(void)
                   "(uniform sheets: < 1e-3 J)", rule ? "consistent" : "paper", ash_get_stats(s).active_points, worst, ke_max_late);
         ENSURE(worst < 0.5 * d.thickness);
         ENSURE(ke_max_late < 0.5);
+        if (rule == ASH_RULE_CONSISTENT) ENSURE(ke_max_late < 1e-3); /* reciprocal forces settle */
         ash_destroy(s);
     }
 }
@@ -120,7 +121,7 @@ static void poles_do_not_tunnel(void)
         d.mass = 1.0; d.stiffness = 1000; d.damping = 0.1;
         d.integrator = ASH_SYMPLECTIC_EULER; /* forward Euler needs dt < c/k = 1e-4 s here */
         /* paper rule: a fully refined sheet is 53x heavier and slides off the poles after ~70
-           steps; the consistent rule diverges in this scene (open bug, see the issue notes) */
+           steps, so 60 steps here */
         d.origin[0] = 0; d.origin[1] = -0.5; d.origin[2] = 1.5;
         d.thickness = 0.01;
         d.split_angle = 25; d.split_angle_step = 15; d.max_level = 3;
