@@ -48,7 +48,7 @@ $(BUILD)/accum_%: tests/accum_check.c adaptive_sheet.h | $(BUILD)
 $(BUILD)/embed_example: examples/embed.c adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) $< -o $@ $(LDLIBS)
 
-check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check
+check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay
 
 test: deps
 	@$(MAKE) --no-print-directory check-build $(BUILD)/run_tests
@@ -69,3 +69,24 @@ clean:
 
 # The renderer (render/) and its tests: OSMesa + libpng.
 -include render/render.mk
+
+# The unit tests again under the address and undefined-behaviour sanitizers (slow scene tests
+# skipped through ASH_TEST_QUICK=1).
+SAN = -fsanitize=address,undefined -fno-sanitize-recover=all
+$(BUILD)/run_tests_san: tests/runner.c tests/impl.c $(TEST_SRC) adaptive_sheet.h tests/test.h | $(BUILD)
+	$(CC) -std=c99 -Wall -Wextra -Wpedantic -Werror -ffp-contract=off -I. -O1 -g $(SAN) tests/runner.c tests/impl.c $(TEST_SRC) -o $@ $(LDLIBS)
+
+# Fuzzing: libFuzzer harnesses (clang-14) and a replay main under gcc's sanitizers, so the
+# committed corpus and crash reproducers run even where clang is missing.
+# make fuzz FUZZ_SECONDS=600 runs each harness longer.
+FUZZ_SECONDS ?= 600
+CLANG ?= clang-14
+$(BUILD)/fuzz_api_replay: tests/fuzz/fuzz_api.c adaptive_sheet.h | $(BUILD)
+	$(CC) -std=gnu99 -Wall -Wextra -Werror -ffp-contract=off -I. -O1 -g $(SAN) -DASH_FUZZ_MAIN $< -o $@ $(LDLIBS)
+$(BUILD)/fuzz_api: tests/fuzz/fuzz_api.c adaptive_sheet.h | $(BUILD)
+	$(CLANG) -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -I. $< -o $@ $(LDLIBS)
+
+fuzz: $(BUILD)/fuzz_api
+	@mkdir -p $(BUILD)/corpus_api && cp tests/fuzz/corpus_api/* $(BUILD)/corpus_api/
+	$(BUILD)/fuzz_api -max_total_time=$(FUZZ_SECONDS) -max_len=256 -timeout=10 \
+	  -artifact_prefix=tests/fuzz/reproducers_api/ $(BUILD)/corpus_api

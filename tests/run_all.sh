@@ -12,15 +12,23 @@ count_runner() { # name, binary: adds its own "N passed, N failed"
   local name=$1; shift
   local log; log=$(mktemp)
   "$@" 2>&1 | tee "$log"
-  local line; line=$(grep -E '^[0-9]+ passed, [0-9]+ failed$' "$log" | tail -1)
+  local line; line=$(grep -E '^[0-9]+ passed, [0-9]+ failed(, [0-9]+ skipped)?$' "$log" | tail -1)
   if [ -z "$line" ]; then echo "FAIL $name: no summary line (crashed?)"; failed=$((failed+1));
-  else set -- $line; passed=$((passed+$1)); failed=$((failed+$3)); fi
+  else set -- $line; passed=$((passed+$1)); failed=$((failed+${3%,})); fi
   rm -f "$log"
 }
 check "header compiles and runs as C++" "$B/cpp_check"
 for a in 0 1 2 3; do check "accumulation type ASH_ACCUM=$a" "$B/accum_$a"; done
 check "README embedding example" "$B/embed_example"
 count_runner "unit and physics tests" "$B/run_tests"
+ASH_TEST_QUICK=1 count_runner "unit tests under ASan+UBSan" "$B/run_tests_san"
+check "fuzz corpus and reproducers replayed under ASan+UBSan (gcc)" "$B/fuzz_api_replay" tests/fuzz/corpus_api tests/fuzz/reproducers_api
+if command -v ${CLANG:-clang-14} >/dev/null 2>&1 && make -s --no-print-directory "$B/fuzz_api" >/dev/null 2>&1; then
+  mkdir -p "$B/corpus_api" && cp tests/fuzz/corpus_api/* "$B/corpus_api/"
+  check "libFuzzer API harness, ${ASH_FUZZ_SECONDS:-20} s" "$B/fuzz_api" -max_total_time=${ASH_FUZZ_SECONDS:-20} -max_len=256 -timeout=10 -artifact_prefix="$B/" "$B/corpus_api"
+else
+  echo "skip libFuzzer API harness: clang-14 with libFuzzer not available"
+fi
 check "renderer compiles and runs as C++" "$B/render_cpp_check"
 count_runner "renderer tests" "$B/render_test"
 [ -f tests/run_extra.sh ] && . tests/run_extra.sh

@@ -7,14 +7,14 @@
 #include <time.h>
 
 #define MAX_TESTS 512
-static struct { const char *name; test_fn fn; } tests[MAX_TESTS];
+static struct { const char *name; test_fn fn; int slow; } tests[MAX_TESTS];
 static int ntests;
 int test_current_failed;
 static const char *current;
 
-void test_register(const char *name, test_fn fn)
+void test_register(const char *name, test_fn fn, int slow)
 {
-    if (ntests < MAX_TESTS) { tests[ntests].name = name; tests[ntests].fn = fn; ntests++; }
+    if (ntests < MAX_TESTS) { tests[ntests].name = name; tests[ntests].fn = fn; tests[ntests].slow = slow; ntests++; }
 }
 void test_failed(const char *file, int line, const char *what)
 {
@@ -31,18 +31,21 @@ void test_note(const char *fmt, ...)
     printf("\n");
 }
 
-#define SUITES(X) X(core) X(physics) X(refine) X(errors) X(collide)
+#define SUITES(X) X(core) X(physics) X(refine) X(errors) X(collide) X(determinism)
 #define DECLARE(n) void suite_##n(void);
 SUITES(DECLARE)
 
 int main(int argc, char **argv)
 {
-    int i, passed = 0, failed = 0;
+    int i, passed = 0, failed = 0, skipped = 0;
+    const char *q = getenv("ASH_TEST_QUICK");
+    int quick = q && q[0] == '1';
 #define CALL(n) suite_##n();
     SUITES(CALL)
     for (i = 0; i < ntests; i++) {
         clock_t c0;
         if (argc > 1 && !strstr(tests[i].name, argv[1])) continue;
+        if (quick && tests[i].slow) { printf("skip %s (slow; ASH_TEST_QUICK=1)\n", tests[i].name); skipped++; continue; }
         current = tests[i].name;
         test_current_failed = 0;
         c0 = clock();
@@ -53,6 +56,7 @@ int main(int argc, char **argv)
                (double)(clock() - c0) / CLOCKS_PER_SEC);
         fflush(stdout);
     }
-    printf("%d passed, %d failed\n", passed, failed);
+    if (skipped) printf("%d passed, %d failed, %d skipped\n", passed, failed, skipped);
+    else printf("%d passed, %d failed\n", passed, failed);
     return failed ? 1 : 0;
 }

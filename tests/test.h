@@ -5,7 +5,7 @@
 #include <math.h>
 
 typedef void (*test_fn)(void);
-void test_register(const char *name, test_fn fn);
+void test_register(const char *name, test_fn fn, int slow);
 void test_failed(const char *file, int line, const char *what);
 /* Prints a measured number under the test's name (the closing notes quote these). */
 void test_note(const char *fmt, ...);
@@ -22,5 +22,8 @@ extern int test_current_failed;
 
 /* Each test file defines one registration function, listed in runner.c. */
 #define TEST_SUITE(name) void suite_##name(void)
-#define TEST(fn) test_register(#fn, fn)
+#define TEST(fn) test_register(#fn, fn, 0)
+/* A test of many seconds: skipped (and reported as skipped) when ASH_TEST_QUICK=1, which the
+   sanitizer run of make test sets. */
+#define TEST_SLOW(fn) test_register(#fn, fn, 1)
 #endif

@@ -279,9 +279,9 @@ static void no_bodies_no_collision_work(void)
 
 TEST_SUITE(collide)
 {
-    TEST(sheet_rests_on_a_box);
-    TEST(adaptive_sheet_on_a_box);
-    TEST(poles_do_not_tunnel);
+    TEST_SLOW(sheet_rests_on_a_box);
+    TEST_SLOW(adaptive_sheet_on_a_box);
+    TEST_SLOW(poles_do_not_tunnel);
     TEST(section5_momentum_independent_of_refinement);
     TEST(two_way_coupling_conserves_momentum);
     TEST(friction_on_a_slope);

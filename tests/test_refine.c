@@ -288,5 +288,5 @@ TEST_SUITE(refine)
     TEST(momentum_across_refinement);
     TEST(split_condition_at_a_known_angle);
     TEST(mesh_is_crack_free);
-    TEST(figure5_hanging_sheets);
+    TEST_SLOW(figure5_hanging_sheets);
 }

@@ -1,0 +1,152 @@
+/* libFuzzer harness for the API: the input bytes are read as a small desc and then a sequence
+   of operations; after each, the invariants are checked: a call either succeeds with every
+   active point finite, or fails and leaves the state hash unchanged. Built without libFuzzer
+   (ASH_FUZZ_MAIN), a main replays files or directories of inputs. */
+#define ADAPTIVE_SHEET_IMPLEMENTATION
+#include "adaptive_sheet.h"
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <math.h>
+
+typedef struct { const uint8_t *p; size_t n; } cursor;
+
+static unsigned take(cursor *c)
+{
+    unsigned v;
+    if (c->n == 0) return 0;
+    v = c->p[0];
+    c->p++; c->n--;
+    return v;
+}
+
+/* A double from a byte: mostly ordinary values, sometimes the hostile ones. */
+static double take_value(cursor *c, double scale)
+{
+    unsigned b = take(c);
+    switch (b % 16) {
+    case 0: return nan("");
+    case 1: return HUGE_VAL;
+    case 2: return -HUGE_VAL;
+    case 3: return 0.0;
+    case 4: return -scale;
+    case 5: return 1e300;
+    default: return scale * (double)(b % 97) / 48.0;
+    }
+}
+
+static void check_finite(ash_sheet *s)
+{
+    ash_view v = ash_get_view(s);
+    int k;
+    for (k = 0; k < v.count; k++) {
+        int i = v.index[k];
+        double sum = v.x[i] + v.y[i] + v.z[i] + v.vx[i] + v.vy[i] + v.vz[i];
+        if (!(sum == sum) || sum - sum != 0) abort(); /* a successful call left a non-finite value */
+    }
+}
+
+static void one_op(ash_sheet *s, cursor *c, int *steps)
+{
+    uint64_t h = ash_state_hash(s);
+    ash_result r = ASH_OK;
+    unsigned op = take(c) % 8;
+    if ((op == 0 || op == 1) && ++*steps > 4) return;
+    switch (op) {
+    case 0: case 1: r = ash_step(s); break;
+    case 2: r = ash_refine_region(s, take_value(c, 1), take_value(c, 1), take_value(c, 1) + 0.5, take_value(c, 1) + 0.5, (int)(take(c) % 5)); break;
+    case 3: r = ash_clamp(s, (int)(take(c) % 12) - 1, (int)(take(c) % 12) - 1, NULL, NULL); break;
+    case 4: {
+        double p[3];
+        p[0] = take_value(c, 1); p[1] = take_value(c, 1); p[2] = take_value(c, 1);
+        r = ash_set_point(s, (int)(take(c) % 128) - 2, p, NULL);
+        break;
+    }
+    case 5: {
+        ash_mesh m;
+        r = ash_get_mesh(s, &m);
+        if (r == ASH_OK) ash_mesh_free(s, &m);
+        break;
+    }
+    case 6: {
+        ash_shape sh;
+        ash_body_desc b = ash_body_desc_default();
+        memset(&sh, 0, sizeof sh);
+        sh.type = (ash_shape_type)(take(c) % 5);
+        sh.radius = take_value(c, 0.3); sh.half_height = take_value(c, 0.3);
+        sh.half_extents[0] = sh.half_extents[1] = sh.half_extents[2] = take_value(c, 0.3);
+        b.shapes = &sh; b.shape_count = 1;
+        b.position[2] = take_value(c, 1) - 0.5;
+        r = ash_add_body(s, &b, NULL);
+        break;
+    }
+    default: {
+        double p[3];
+        r = ash_sample(s, take_value(c, 1), take_value(c, 1), p, NULL);
+        if (r == ASH_OK && !(p[0] == p[0])) abort();
+        r = ASH_OK;
+        break;
+    }
+    }
+    if (r != ASH_OK && ash_state_hash(s) != h && op != 0 && op != 1) abort(); /* a failed call changed the state */
+    if (r != ASH_OK && (op == 0 || op == 1) && ash_state_hash(s) != h) abort();   /* a failed step was not rolled back */
+    if (r == ASH_OK) check_finite(s);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    cursor c;
+    ash_desc d = ash_desc_default();
+    ash_sheet *s;
+    int ops = 0, steps = 0;
+    c.p = data; c.n = size;
+    /* small sheets and few steps: one input must run in well under a second */
+    d.nx = 2 + (int)(take(&c) % 5);
+    d.ny = 2 + (int)(take(&c) % 5);
+    d.max_level = (int)(take(&c) % 4);
+    d.rule = (ash_rule)(take(&c) % 2);
+    d.integrator = (ash_integrator)(take(&c) % 2);
+    d.split_angle = take_value(&c, 40);
+    d.time_step = 1.0 / 60.0;
+    d.substeps = (int)(take(&c) % 4); /* 0: automatic */
+    if (ash_create(&d, &s) != ASH_OK) return 0;
+    while (c.n > 0 && ops++ < 16) one_op(s, &c, &steps);
+    ash_destroy(s);
+    return 0;
+}
+
+#ifdef ASH_FUZZ_MAIN
+/* Replays each file given (or each file in each directory given). */
+#include <dirent.h>
+static int replay_file(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    uint8_t buf[65536];
+    size_t n;
+    if (!f) return 0;
+    n = fread(buf, 1, sizeof buf, f);
+    fclose(f);
+    LLVMFuzzerTestOneInput(buf, n);
+    return 1;
+}
+int main(int argc, char **argv)
+{
+    int i, count = 0;
+    for (i = 1; i < argc; i++) {
+        DIR *dir = opendir(argv[i]);
+        if (!dir) { count += replay_file(argv[i]); continue; }
+        {
+            struct dirent *e;
+            char path[4096];
+            while ((e = readdir(dir)) != NULL) {
+                if (e->d_name[0] == '.') continue;
+                snprintf(path, sizeof path, "%s/%s", argv[i], e->d_name);
+                count += replay_file(path);
+            }
+        }
+        closedir(dir);
+    }
+    printf("replayed %d inputs without a crash\n", count);
+    return 0;
+}
+#endif
