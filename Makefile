@@ -16,7 +16,7 @@ LDLIBS  = -lm
 TEST_SRC = $(wildcard tests/test_*.c)
 TEST_OBJ = $(patsubst tests/%.c,$(BUILD)/%.o,$(TEST_SRC))
 
-.PHONY: all test deps check-build figures bench install uninstall clean fuzz
+.PHONY: all test deps check-build figures figures-run bench install uninstall clean fuzz
 
 all: $(BUILD)/run_tests
 
@@ -90,3 +90,10 @@ fuzz: $(BUILD)/fuzz_api
 	@mkdir -p $(BUILD)/corpus_api && cp tests/fuzz/corpus_api/* $(BUILD)/corpus_api/
 	$(BUILD)/fuzz_api -max_total_time=$(FUZZ_SECONDS) -max_len=256 -timeout=10 \
 	  -artifact_prefix=tests/fuzz/reproducers_api/ $(BUILD)/corpus_api
+
+# Scene files, the runner and the figure tool (tools/).
+-include tools/tools.mk
+
+# The README's main command: the paper's figures into figures/.
+figures: deps
+	@$(MAKE) --no-print-directory figures-run

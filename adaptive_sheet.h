@@ -611,7 +611,7 @@ struct ash_sheet {
     ash_desc desc;
     ash_allocator al;
     double hx, hy, particle_mass, density;
-    double k[ASH_MAX_LEVEL + 1], c[ASH_MAX_LEVEL + 1], cos_tol[ASH_MAX_LEVEL + 1];
+    double k[ASH_MAX_LEVEL + 1], c[ASH_MAX_LEVEL + 1], cos_tol[ASH_MAX_LEVEL + 1], dt[ASH_MAX_LEVEL + 1];
     double rest[ASH_MAX_LEVEL + 1][ASH__DIRS];
     int32_t off[ASH_MAX_LEVEL + 1][ASH__DIRS];
     ash__grid g;
@@ -963,6 +963,7 @@ static void ash__setup_levels(ash_sheet *s)
             if (ash__dx[d] && ash__dy[d]) s->rest[l][d] = diag * f;
             else s->rest[l][d] = (ash__dx[d] ? s->hx : s->hy) * f;
         }
+        s->dt[l] = s->desc.time_step / ((double)s->desc.substeps * ldexp(1.0, l));
         tol = s->desc.split_angle + l * s->desc.split_angle_step;
         s->cos_tol[l] = tol >= 180.0 ? -2.0 : cos(tol * ASH__PI / 180.0);
     }
@@ -980,10 +981,7 @@ static void ash__setup_offsets(ash_sheet *s)
 }
 
 /* Length of a level-l sub-step and of the finest tick (level max_level). */
-static double ash__dt_level(const ash_sheet *s, int l)
-{
-    return s->desc.time_step / ((double)s->desc.substeps * ldexp(1.0, l));
-}
+static double ash__dt_level(const ash_sheet *s, int l) { return s->dt[l]; }
 
 /* The coarsest level due at tick tau: level l moves with forces every 2^(max-l) ticks. */
 static int ash__lmin(const ash_sheet *s, int64_t tau)
@@ -1130,23 +1128,35 @@ static int ash__accel(const ash_sheet *s, const ash__buf *b, size_t idx, int lev
                       double a[3])
 {
     const ash__grid *g = &s->g;
-    double px = b->x[idx], py = b->y[idx], pz = b->z[idx];
-    double pvx = b->vx[idx], pvy = b->vy[idx], pvz = b->vz[idx];
-    double k = s->k[lev], c = s->c[lev], m = g->mass[idx], im = g->inv_mass[idx];
+    const double px = b->x[idx], py = b->y[idx], pz = b->z[idx];
+    const double pvx = b->vx[idx], pvy = b->vy[idx], pvz = b->vz[idx];
+    const double k = s->k[lev], c = s->c[lev], m = g->mass[idx], im = g->inv_mass[idx];
+    const int32_t *off = s->off[lev];
+    const double *rest = s->rest[lev];
     ash__acc fx, fy, fz;
     int d, n = 0;
     ASH__ACC_ZERO(fx); ASH__ACC_ZERO(fy); ASH__ACC_ZERO(fz);
     for (d = 0; d < ASH__DIRS; d++) {
-        double q[6], dx, dy, dz, len2, len, inv, ext, rate, f;
-        if (!ash__neighbour(s, b, idx, lev, d, q)) continue;
-        dx = q[0] - px; dy = q[1] - py; dz = q[2] - pz;
+        size_t q = (size_t)((ptrdiff_t)idx + off[d]);
+        uint8_t lq = g->level[q];
+        double qs[6], dx, dy, dz, len2, len, inv, ext, rate, f;
+        if (lq == ASH__OUTSIDE) continue;
+        if (lq != ASH__INACTIVE) { /* the common case: read the neighbour directly */
+            qs[0] = b->x[q]; qs[1] = b->y[q]; qs[2] = b->z[q];
+            qs[3] = b->vx[q]; qs[4] = b->vy[q]; qs[5] = b->vz[q];
+        } else {
+            int i, j;
+            ash__ij(g, q, &i, &j);
+            ash__state_at(s, b, i, j, qs);
+        }
+        dx = qs[0] - px; dy = qs[1] - py; dz = qs[2] - pz;
         len2 = dx * dx + dy * dy + dz * dz;
         if (!(len2 > 0.0)) continue;
         len = sqrt(len2);
         inv = 1.0 / len;
         dx *= inv; dy *= inv; dz *= inv;
-        ext = len - s->rest[lev][d];
-        rate = (q[3] - pvx) * dx + (q[4] - pvy) * dy + (q[5] - pvz) * dz;
+        ext = len - rest[d];
+        rate = (qs[3] - pvx) * dx + (qs[4] - pvy) * dy + (qs[5] - pvz) * dz;
         f = k * ext + c * rate;
         ASH__ACC_ADD(fx, f * dx); ASH__ACC_ADD(fy, f * dy); ASH__ACC_ADD(fz, f * dz);
         n++;
