@@ -48,7 +48,7 @@ $(BUILD)/accum_%: tests/accum_check.c adaptive_sheet.h | $(BUILD)
 $(BUILD)/embed_example: examples/embed.c adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) $< -o $@ $(LDLIBS)
 
-check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay
+check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/bench
 
 test: deps
 	@$(MAKE) --no-print-directory check-build $(BUILD)/run_tests
@@ -97,3 +97,13 @@ fuzz: $(BUILD)/fuzz_api
 # The README's main command: the paper's figures into figures/.
 figures: deps
 	@$(MAKE) --no-print-directory figures-run
+
+# make bench: speed against error (tools/bench/), results into bench-out/; a copy of one run's
+# results is committed in tools/bench/results/.
+BENCH_OBJ = $(BUILD)/bench_kernel_0.o $(BUILD)/bench_kernel_1.o $(BUILD)/bench_kernel_2.o $(BUILD)/bench_kernel_3.o
+$(BUILD)/bench_kernel_%.o: tools/bench/bench_kernel.c adaptive_sheet.h | $(BUILD)
+	$(CC) $(CFLAGS) -DASH_ACCUM=$* -c $< -o $@
+$(BUILD)/bench: tools/bench/bench.c $(BENCH_OBJ) adaptive_sheet.h | $(BUILD)
+	$(CC) $(CFLAGS) tools/bench/bench.c $(BENCH_OBJ) -o $@ $(LDLIBS)
+bench: deps $(BUILD)/bench
+	$(BUILD)/bench --out bench-out

@@ -3594,11 +3594,11 @@ ASHDEF ash_view ash_get_view(const ash_sheet *s)
     return v;
 }
 
-ASHDEF void ash_view_uv(const ash_view *v, int k, double *u, double *w)
+ASHDEF void ash_view_uv(const ash_view *view, int k, double *u, double *v)
 {
-    int idx = v->index[k];
-    *u = (double)(idx % v->stride - v->pad) / (double)(v->core_w - 1);
-    *w = (double)(idx / v->stride - v->pad) / (double)(v->core_h - 1);
+    int idx = view->index[k];
+    *u = (double)(idx % view->stride - view->pad) / (double)(view->core_w - 1);
+    *v = (double)(idx / view->stride - view->pad) / (double)(view->core_h - 1);
 }
 
 ASHDEF ash_stats ash_get_stats(const ash_sheet *s) { return s->stats; }

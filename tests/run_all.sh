@@ -20,6 +20,8 @@ count_runner() { # name, binary: adds its own "N passed, N failed"
 check "header compiles and runs as C++" "$B/cpp_check"
 for a in 0 1 2 3; do check "accumulation type ASH_ACCUM=$a" "$B/accum_$a"; done
 check "README embedding example" "$B/embed_example"
+check "cppcheck on the core implementation: no findings" bash tests/cppcheck.sh
+check "make bench, tiny run (writes its CSV and report)" bash -c "$B/bench --tiny --out $B/bench-tiny && test -s $B/bench-tiny/results.csv && grep -q Throughput $B/bench-tiny/report.md"
 count_runner "unit and physics tests" "$B/run_tests"
 ASH_TEST_QUICK=1 count_runner "unit tests under ASan+UBSan" "$B/run_tests_san"
 check "fuzz corpus and reproducers replayed under ASan+UBSan (gcc)" "$B/fuzz_api_replay" tests/fuzz/corpus_api tests/fuzz/reproducers_api
