@@ -9,6 +9,8 @@ BUILD   ?= build
 WARN    = -Wall -Wextra -Wpedantic -Werror
 CFLAGS  ?= -O2 -g
 CFLAGS  += -std=c99 $(WARN) -ffp-contract=off -I.
+TEST_DEFS = -DASH_USE_CCD
+TEST_LIBS = -lccd
 CXXFLAGS ?= -O2 -g
 CXXFLAGS += -std=c++11 $(WARN) -ffp-contract=off -I.
 LDLIBS  = -lm
@@ -27,16 +29,16 @@ $(BUILD):
 	@mkdir -p $(BUILD)
 
 $(BUILD)/%.o: tests/%.c adaptive_sheet.h tests/test.h | $(BUILD)
-	$(CC) $(CFLAGS) -c $< -o $@
+	$(CC) $(CFLAGS) $(TEST_DEFS) -c $< -o $@
 
 $(BUILD)/impl.o: tests/impl.c adaptive_sheet.h | $(BUILD)
-	$(CC) $(CFLAGS) -c $< -o $@
+	$(CC) $(CFLAGS) $(TEST_DEFS) -c $< -o $@
 
 $(BUILD)/runner.o: tests/runner.c tests/test.h | $(BUILD)
 	$(CC) $(CFLAGS) -c $< -o $@
 
 $(BUILD)/run_tests: $(BUILD)/runner.o $(BUILD)/impl.o $(TEST_OBJ)
-	$(CC) $(CFLAGS) $^ -o $@ $(LDLIBS)
+	$(CC) $(CFLAGS) $^ -o $@ $(TEST_LIBS) $(LDLIBS)
 
 # The header as C++ and as C99 with every accumulation type (compile checks run by the tests).
 $(BUILD)/cpp_check: tests/cpp_check.cpp adaptive_sheet.h | $(BUILD)
@@ -74,7 +76,7 @@ clean:
 # skipped through ASH_TEST_QUICK=1).
 SAN = -fsanitize=address,undefined -fno-sanitize-recover=all
 $(BUILD)/run_tests_san: tests/runner.c tests/impl.c $(TEST_SRC) adaptive_sheet.h tests/test.h | $(BUILD)
-	$(CC) -std=c99 -Wall -Wextra -Wpedantic -Werror -ffp-contract=off -I. -O1 -g $(SAN) tests/runner.c tests/impl.c $(TEST_SRC) -o $@ $(LDLIBS)
+	$(CC) -std=c99 -Wall -Wextra -Wpedantic -Werror -ffp-contract=off -I. -O1 -g $(SAN) $(TEST_DEFS) tests/runner.c tests/impl.c $(TEST_SRC) -o $@ $(TEST_LIBS) $(LDLIBS)
 
 # Fuzzing: libFuzzer harnesses (clang-14) and a replay main under gcc's sanitizers, so the
 # committed corpus and crash reproducers run even where clang is missing.

@@ -1946,6 +1946,11 @@ static double ash__sdf_cylinder(double r, double hh, const double p[3], double n
 
 #ifdef ASH_USE_CCD
 #include <ccd/ccd.h>
+/* libccd's precision is fixed when it is built (ccd/config.h): the depths below are compared
+   with 1e-8 tolerances, which a single-precision build cannot meet. */
+#if !defined(CCD_DOUBLE)
+#error "ASH_USE_CCD needs libccd built in double precision (CCD_DOUBLE in ccd/config.h)"
+#endif
 typedef struct ash__ccd_point { ccd_vec3_t c; ccd_real_t r; } ash__ccd_point;
 static void ash__ccd_hull_support(const void *obj, const ccd_vec3_t *dir, ccd_vec3_t *out)
 {

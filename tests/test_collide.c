@@ -277,6 +277,85 @@ static void no_bodies_no_collision_work(void)
     ash_destroy(s);
 }
 
+
+/* A kinematic paddle on a path sweeps into a hanging sheet: the body follows its path exactly,
+   pushes the sheet, and no point ends inside it. */
+static void paddle_path(void *user, double t, double pos[3], double q[4])
+{
+    double t0 = *(const double *)user;
+    pos[0] = 0.5; pos[1] = 1.3 - 0.5 * (t - t0); pos[2] = -0.6; /* toward the sheet at 0.5 m/s */
+    q[0] = 1; q[1] = q[2] = q[3] = 0;
+}
+
+static void kinematic_body_pushes_the_sheet(void)
+{
+    ash_desc d = ash_desc_default();
+    ash_sheet *s;
+    ash_shape sh;
+    ash_body_desc b = ash_body_desc_default();
+    double pos[3], c0[3], c1[3], worst = 0, t0;
+    int k, i;
+    d.drag = 2;
+    ENSURE_OK(ash_create(&d, &s));
+    for (i = 0; i < 10; i++) ash_clamp(s, i, 9, NULL, NULL);
+    for (k = 0; k < 120; k++) ENSURE_OK(ash_step(s)); /* let it hang: y ~ 1, z in [-1, 0] */
+    ENSURE_OK(ash_sample(s, 0.5, 0.3, c0, NULL));
+    memset(&sh, 0, sizeof sh);
+    sh.type = ASH_SHAPE_BOX;
+    sh.half_extents[0] = 0.2; sh.half_extents[1] = 0.05; sh.half_extents[2] = 0.2;
+    b.shapes = &sh; b.shape_count = 1;
+    b.path = paddle_path;
+    t0 = ash_time(s);
+    b.path_user = &t0;
+    ENSURE_OK(ash_add_body(s, &b, NULL));
+    for (k = 0; k < 60; k++) {
+        double p;
+        ENSURE_OK(ash_step(s));
+        p = ash_max_penetration(s);
+        if (p > worst) worst = p;
+    }
+    ENSURE_OK(ash_get_body(s, 0, pos, NULL, NULL, NULL));
+    ENSURE_OK(ash_sample(s, 0.5, 0.3, c1, NULL));
+    test_note("paddle at y = %.4f (path: %.4f); sheet point moved %.3f m in y; max sphere overlap %.2g m",
+              pos[1], 1.3 - 0.5 * (ash_time(s) - t0), c1[1] - c0[1], worst);
+    ENSURE_NEAR(pos[1], 1.3 - 0.5 * (ash_time(s) - t0), 1e-12);
+    ENSURE(c1[1] - c0[1] < -0.1); /* pushed toward -y by the paddle */
+    ENSURE(worst < 0.5 * d.thickness);
+    ash_destroy(s);
+}
+
+/* Contact-driven refinement: with the crease test off (S = 180), a sheet lying over a pole tip
+   refines only near the tip when feature refinement is on, and not at all when it is off. */
+static void feature_refinement_near_a_pole(void)
+{
+    int on;
+    for (on = 0; on < 2; on++) {
+        ash_desc d = ash_desc_default();
+        ash_sheet *s;
+        ash_view v;
+        int k, near = 0, far = 0;
+        d.split_angle = 180;
+        d.origin[0] = -0.5; d.origin[1] = -0.5; d.origin[2] = 0.52;
+        d.gravity[2] = -1;
+        ENSURE_OK(ash_create(&d, &s));
+        add_pole(s, 0.03, 0.02, 0.01, 0.5);
+        if (on) ENSURE_OK(ash_set_feature_refinement(s, 0.1));
+        for (k = 0; k < 20; k++) ENSURE_OK(ash_step(s));
+        v = ash_get_view(s);
+        for (k = 0; k < v.count; k++) {
+            int q = v.index[k];
+            double dx = v.x[q] - 0.03, dy = v.y[q] - 0.02;
+            if (v.level[q] == 0) continue;
+            if (sqrt(dx * dx + dy * dy) < 0.35) near++;
+            else far++;
+        }
+        test_note("feature refinement %s: %d refined masses within 0.35 m of the pole, %d elsewhere", on ? "on" : "off", near, far);
+        if (on) ENSURE(near > 0 && far == 0);
+        else ENSURE(near == 0 && far == 0);
+        ash_destroy(s);
+    }
+}
+
 TEST_SUITE(collide)
 {
     TEST_SLOW(sheet_rests_on_a_box);
@@ -286,4 +365,6 @@ TEST_SUITE(collide)
     TEST(two_way_coupling_conserves_momentum);
     TEST(friction_on_a_slope);
     TEST(no_bodies_no_collision_work);
+    TEST(kinematic_body_pushes_the_sheet);
+    TEST(feature_refinement_near_a_pole);
 }
