@@ -50,7 +50,7 @@ $(BUILD)/accum_%: tests/accum_check.c adaptive_sheet.h | $(BUILD)
 $(BUILD)/embed_example: examples/embed.c adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) $< -o $@ $(LDLIBS)
 
-check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/bench
+check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/bench $(BUILD)/real_float
 
 test: deps
 	@$(MAKE) --no-print-directory check-build $(BUILD)/run_tests
@@ -109,3 +109,7 @@ $(BUILD)/bench: tools/bench/bench.c $(BENCH_OBJ) adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) tools/bench/bench.c $(BENCH_OBJ) -o $@ $(LDLIBS)
 bench: deps $(BUILD)/bench
 	$(BUILD)/bench --out bench-out
+
+# Float storage (ASH_REAL) and the header under clang, when present.
+$(BUILD)/real_float: tests/accum_check.c adaptive_sheet.h | $(BUILD)
+	$(CC) $(CFLAGS) -DASH_REAL=float -DASH_ACCUM=1 $< -o $@ $(LDLIBS)

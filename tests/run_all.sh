@@ -19,6 +19,11 @@ count_runner() { # name, binary: adds its own "N passed, N failed"
 }
 check "header compiles and runs as C++" "$B/cpp_check"
 for a in 0 1 2 3; do check "accumulation type ASH_ACCUM=$a" "$B/accum_$a"; done
+check "float storage (ASH_REAL=float)" "$B/real_float"
+if command -v clang-14 >/dev/null 2>&1; then
+  check "header under clang-14 -Wall -Wextra -Wpedantic -Werror (C99 and C++)" bash -c "clang-14 -std=c99 -Wall -Wextra -Wpedantic -Werror -I. -DASH_USE_CCD -c tests/impl.c -o $B/impl_clang.o && clang++-14 -std=c++11 -Wall -Wextra -Wpedantic -Werror -I. tests/cpp_check.cpp -o $B/cpp_clang -lm && $B/cpp_clang"
+fi
+check "make install honours PREFIX and DESTDIR; pkg-config finds it" bash -c "rm -rf $B/inst && make -s install PREFIX=/usr DESTDIR=$B/inst && test -f $B/inst/usr/include/adaptive_sheet.h && PKG_CONFIG_SYSROOT_DIR=$B/inst PKG_CONFIG_PATH=$B/inst/usr/lib/pkgconfig pkg-config --cflags adaptive_sheet | grep -q include"
 check "README embedding example" "$B/embed_example"
 check "cppcheck on the core implementation: no findings" bash tests/cppcheck.sh
 check "make bench, tiny run (writes its CSV and report)" bash -c "$B/bench --tiny --out $B/bench-tiny && test -s $B/bench-tiny/results.csv && grep -q Throughput $B/bench-tiny/report.md"
