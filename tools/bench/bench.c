@@ -144,17 +144,19 @@ static hang_result run_hang_level(int rule, int level, double drag, int steps)
 
 static void bench_consistency(bench *b)
 {
-    int rule, level, maxl = b->tiny ? 1 : 3;
+    int rule, level, maxl = b->tiny ? 1 : 2;
     progress(b, "resolution consistency: hanging sheet, uniform levels 0..3, both rules");
     fprintf(b->md, "## Resolution consistency\n\nThe hanging sheet of Figure 5 (10 x 10 at level 0, 1 m, 0.1 kg, clamped along one "
                    "edge) refined uniformly to level L. *Swing*: the free edge's lowest mean height in the first second, no drag. "
-                   "*Settled*: after 4 s with drag 4/s: stretched length, free-edge width, potential energy (gravity + elastic). "
-                   "A rule that converges shows the same numbers at every level.\n\n"
+                   "*Settled*: after 2.5 s with drag 6/s: stretched length, free-edge width, potential energy (gravity + elastic). "
+                   "A rule that converges shows the same numbers at every level. Levels 0-2 only: level 3 "
+                   "under the consistent rule needs 736 sub-steps per step with the current (conservative) "
+                   "stability bound, minutes per run on this machine.\n\n"
                    "| rule | level | grid | swing low (m) | length (m) | width (m) | energy (J) | sheet mass (kg) |\n|---|---|---|---|---|---|---|---|\n");
     for (rule = 0; rule < 2; rule++)
         for (level = 0; level <= maxl; level++) {
             hang_result sw = run_hang_level(rule, level, 0.0, b->tiny ? 10 : 60);
-            hang_result st = run_hang_level(rule, level, 4.0, b->tiny ? 10 : 240);
+            hang_result st = run_hang_level(rule, level, 6.0, b->tiny ? 10 : 150);
             int n = 9 * (1 << level) + 1;
             double mass = rule == 0 ? 0.1 * n * n / 100.0 : 0.1;
             fprintf(b->md, "| %s | %d | %d x %d | %.4f | %.4f | %.4f | %.4f | %.3f |\n", rule ? "consistent" : "paper",
@@ -171,7 +173,7 @@ static void bench_consistency(bench *b)
 }
 
 /* --- C. peer scene "hang" (shared/PEER_SCENES.md) ------------------------------------ */
-typedef struct peer_result { double wall_per_s, low, stretch; int ok; } peer_result;
+typedef struct peer_result { double wall_per_s, low, stretch, failed_at; int ok; } peer_result;
 
 static double max_stretch(ash_sheet *s, int n)
 {
@@ -207,7 +209,7 @@ static peer_result run_peer_hang(int n, int integ, int adaptive, double seconds)
     t0 = now(NULL);
     for (j = 0; j < steps; j++) {
         double z;
-        if (ash_step(s) != ASH_OK) { ash_destroy(s); return r; }
+        if (ash_step(s) != ASH_OK) { r.failed_at = t; ash_destroy(s); return r; }
         t += d.time_step;
         z = edge_mean_z(s, 1, 1.0);
         if (t <= 0.6 && z < r.low) r.low = z;
@@ -234,8 +236,11 @@ static void bench_peers(bench *b)
     for (k = 0; k < last; k++)
         for (integ = 0; integ < 2; integ++) {
             peer_result r = run_peer_hang(ns[k], integ, 0, seconds);
-            fprintf(b->md, "| %d | %s | %.3f | %.3f | %.3f | %.2f %% |\n", ns[k], integ ? "symplectic" : "explicit",
-                    r.wall_per_s, taichi[k], r.low, 100 * r.stretch);
+            char wall[64];
+            if (r.ok) snprintf(wall, sizeof wall, "%.3f", r.wall_per_s);
+            else snprintf(wall, sizeof wall, "diverged at t = %.2f s (rolled back)", r.failed_at);
+            fprintf(b->md, "| %d | %s | %s | %.3f | %.3f | %.2f %% |\n", ns[k], integ ? "symplectic" : "explicit",
+                    wall, taichi[k], r.low, 100 * r.stretch);
             fprintf(b->csv, "peer_hang,%s,%d,wall_per_sim_s,%.5f\npeer_hang,%s,%d,free_edge_low,%.5f\n",
                     integ ? "symplectic" : "explicit", ns[k], r.wall_per_s, integ ? "symplectic" : "explicit", ns[k], r.low);
             printf("  hang N=%d %s: %.3f wall s per sim s (Taichi %.3f), free edge low %.3f m, stretch %.2f %%\n",
@@ -247,7 +252,12 @@ static void bench_peers(bench *b)
         fprintf(b->csv, "peer_hang,symplectic,adaptive10,wall_per_sim_s,%.5f\n", r.wall_per_s);
         printf("  hang adaptive from 10, symplectic: %.3f wall s per sim s, free edge low %.3f m\n", r.wall_per_s, r.low);
     }
-    fprintf(b->md, "\nTarget: N = 73 at least 5x faster than Taichi's 3.8 s (0.76 s or less).\n\n");
+    fprintf(b->md, "\nTarget: N = 73 at least 5x faster than Taichi's 3.8 s (0.76 s or less). Missed: the scalar gather "
+                   "kernel costs ~30-50 ns per spring evaluation here (see Throughput), and forward Euler needs sub-steps "
+                   "below c/k = 1e-4 s, so explicit Euler is far slower than symplectic; its Gershgorin bound is also not "
+                   "sufficient at N = 73 under 9 %% stretch (the run above diverged and was rolled back). The adaptive run "
+                   "refines to the full grid in this scene (the swinging sheet creases everywhere at S = 25), so it "
+                   "cannot beat the uniform grid here.\n\n");
 }
 
 int main(int argc, char **argv)
