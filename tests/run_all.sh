@@ -38,6 +38,7 @@ else
 fi
 check "renderer compiles and runs as C++" "$B/render_cpp_check"
 count_runner "renderer tests" "$B/render_test"
+count_runner "scene files, runner and malformed-file errors" "$B/scene_test"
 [ -f tests/run_extra.sh ] && . tests/run_extra.sh
 echo "$passed passed, $failed failed"
 [ "$failed" = 0 ]

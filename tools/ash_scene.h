@@ -2,7 +2,7 @@
 
    A scene file says everything one simulation needs: the sheet, the solver, the refinement
    settings, clamps, hand refinement, obstacles, the camera, what to run and what to write.
-   The paper's figures, the tests and the benchmark read the same files (examples/*.ini), so a
+   The paper's figures, the tests and the benchmark read the same files (examples/NAME.ini), so a
    parameter lives in exactly one place.
 
    Do this:
@@ -96,7 +96,8 @@
                   or none (csv); fps: video frame rate, 0 = 1 / (time_step frame_every)
                   clamped to 1..60 (0)
      [render]     width (800), height (600), samples 0|1|2|4|8 (4), background (0.92 0.92
-                  0.92), sheet_front, sheet_back (the renderer's defaults), wireframe (false)
+                  0.92), sheet_front, sheet_back (the renderer's defaults), wireframe (false),
+                  light: direction towards the key light (0.35 -0.45 0.82)
 
    OVERRIDES  ashs_set(scene, "section.key", "value") changes one value as if the file said it
      and re-validates the whole scene (on failure nothing changes). A repeated section is named
@@ -282,6 +283,7 @@ typedef struct ashs_run_cfg {
 typedef struct ashs_render_cfg {
     int width, height, samples, wireframe;
     float background[3], sheet_front[3], sheet_back[3];
+    double light[3];          /* direction towards the key light */
 } ashs_render_cfg;
 
 typedef struct ashs__doc ashs__doc;
@@ -773,6 +775,7 @@ typedef struct ashs__at {
     int line, col;
     const char *section, *key;
     const char *origin;       /* the --set text, or NULL */
+    int last_unterminated;    /* the file's last line, which has no newline */
 } ashs__at;
 
 static ashs_result ashs__vfail(ashs_error *e, ashs_result code, const ashs__at *at, int col_off, const char *fmt, ...)
@@ -783,7 +786,8 @@ static ashs_result ashs__vfail(ashs_error *e, ashs_result code, const ashs__at *
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
     if (at->origin) return ashs__fail(e, code, "--set", 0, 0, "%s: %s.%s: %s", at->origin, at->section, at->key, msg);
-    return ashs__fail(e, code, at->file, at->line, at->col > 0 ? at->col + col_off : 0, "%s.%s: %s", at->section, at->key, msg);
+    return ashs__fail(e, code, at->file, at->line, at->col > 0 ? at->col + col_off : 0, "%s.%s: %s%s", at->section, at->key, msg,
+                      at->last_unterminated ? " (the file ends inside this line: is it truncated?)" : "");
 }
 
 /* The next token of a list: separated by spaces, tabs or commas. Returns its length. */
@@ -860,12 +864,16 @@ static void ashs__range_text(const ashs__key *k, char *out, size_t cap)
 
 static ashs_result ashs__check_range(ashs_error *e, const ashs__at *at, const ashs__key *k, double v, int col_off)
 {
-    char want[96];
-    int bad = (k->flags & ASHS__GT) ? !(v > k->lo) : !(v >= k->lo);
-    if (!bad && !(v <= k->hi)) bad = 1;
-    if (!bad) return ASHS_OK;
-    ashs__range_text(k, want, sizeof want);
-    return ashs__vfail(e, ASHS_ERR_RANGE, at, col_off, "must be %s (got %g)", want, v);
+    const char *u = k->unit ? k->unit : "", *sp = *u ? " " : "";
+    int low = (k->flags & ASHS__GT) ? !(v > k->lo) : !(v >= k->lo);
+    if (!low && v <= k->hi) return ASHS_OK;
+    if (k->hi - k->lo <= 1e3) { /* a short interval: say all of it */
+        char want[96];
+        ashs__range_text(k, want, sizeof want);
+        return ashs__vfail(e, ASHS_ERR_RANGE, at, col_off, "must be %s (got %g)", want, v);
+    }
+    if (low) return ashs__vfail(e, ASHS_ERR_RANGE, at, col_off, "must be %s %g%s%s (got %g)", (k->flags & ASHS__GT) ? ">" : ">=", k->lo, sp, u, v);
+    return ashs__vfail(e, ASHS_ERR_RANGE, at, col_off, "must be <= %g%s%s (got %g)", k->hi, sp, u, v);
 }
 
 static ashs_result ashs__parse_int(ashs_error *e, const ashs__at *at, const ashs__key *k, const char *v, int *out)
@@ -1230,6 +1238,7 @@ static const ashs__key ashs__render_keys[] = {
     ASHS__K("sheet_front", ASHS__COLOUR, 0, 3, 3, ashs_render_cfg, sheet_front, 0, 1, NULL, NULL),
     ASHS__K("sheet_back", ASHS__COLOUR, 0, 3, 3, ashs_render_cfg, sheet_back, 0, 1, NULL, NULL),
     ASHS__K("wireframe", ASHS__BOOL, 0, 1, 1, ashs_render_cfg, wireframe, 0, 0, NULL, NULL),
+    ASHS__K("light", ASHS__VEC, 0, 3, 3, ashs_render_cfg, light, -1e6, 1e6, NULL, NULL),
     ASHS__END};
 
 typedef struct ashs__ctx ashs__ctx;
@@ -1241,6 +1250,7 @@ typedef struct ashs__secdef {
     const ashs__key *keys, *keys2; /* keys2: the keys every obstacle shares */
     int object_type;               /* -1 unless an obstacle */
     void *(*open)(ashs__ctx *cx);  /* the struct the keys write into; NULL: out of memory */
+    ashs_result (*finish)(ashs__ctx *cx, void *base); /* checks across its keys (may be NULL) */
 } ashs__secdef;
 
 struct ashs__ctx {
@@ -1253,3 +1263,1482 @@ struct ashs__ctx {
     int allow_files;
     int clamp_cap, refine_cap, object_cap;
 };
+
+/* >>compile ---------------------------------------------------------------------------- */
+
+static void ashs__path_defaults(ashs_path *p)
+{
+    memset(p, 0, sizeof *p);
+    p->frequency = 1.0;
+    p->normal[2] = 1.0;
+    p->spin_axis[2] = 1.0;
+}
+
+static void ashs__scene_defaults(ashs_scene *sc)
+{
+    ash_desc d = ash_desc_default();
+    ashs_sheet_cfg *c = &sc->cfg;
+    int k;
+    c->nx = d.nx; c->ny = 0; /* 0: the same as nx (checked keys cannot be 0) */
+    c->size[0] = d.size_x; c->size[1] = d.size_y;
+    for (k = 0; k < 3; k++) {
+        c->origin[k] = d.origin[k]; c->axis_u[k] = d.axis_u[k]; c->axis_v[k] = d.axis_v[k];
+        c->gravity[k] = d.gravity[k];
+    }
+    c->mass = d.mass; c->stiffness = d.stiffness; c->damping = d.damping; c->drag = d.drag;
+    c->thickness = d.thickness; c->time_step = d.time_step; c->substeps = d.substeps;
+    c->integrator = (int)d.integrator; c->check_stability = d.check_stability;
+    c->adaptive = d.adaptive; c->rule = (int)d.rule;
+    c->split_angle = d.split_angle; c->split_angle_step = d.split_angle_step;
+    c->max_level = d.max_level; c->initial_room = d.initial_room; c->start_level = d.start_level;
+    c->feature_refinement = 0;
+    sc->camera.up[2] = 1; sc->camera.fov = 40; sc->camera.near_z = 0.05; sc->camera.far_z = 50;
+    sc->run.frame_every = 10; sc->run.outputs = ASHS_OUT_CSV;
+    sc->render.width = 800; sc->render.height = 600; sc->render.samples = 4;
+    for (k = 0; k < 3; k++) sc->render.background[k] = 0.92f;
+    sc->render.sheet_front[0] = 0.78f; sc->render.sheet_front[1] = 0.22f; sc->render.sheet_front[2] = 0.18f;
+    sc->render.sheet_back[0] = 0.62f; sc->render.sheet_back[1] = 0.68f; sc->render.sheet_back[2] = 0.78f;
+    sc->render.light[0] = 0.35; sc->render.light[1] = -0.45; sc->render.light[2] = 0.82; /* the renderer's */
+}
+
+static void ashs__object_defaults(ashs_object *o, ashs_object_type type)
+{
+    ash_body_desc b = ash_body_desc_default();
+    memset(o, 0, sizeof *o);
+    o->type = type;
+    o->enabled = 1;
+    o->rotation[2] = 1;
+    o->quat[0] = 1;
+    o->normal[2] = 1;
+    o->draw_size = 2;
+    o->scale = 1;
+    o->slabs = 24;
+    o->handle = 1;
+    o->z1 = 1;
+    o->use_gravity = 1;
+    o->friction_static = b.friction_static;
+    o->friction_kinetic = b.friction_kinetic;
+    o->restitution = b.restitution;
+    o->colour[0] = o->colour[1] = 0.72f;
+    o->colour[2] = 0.74f;
+    o->segments = 48;
+    ashs__path_defaults(&o->path);
+}
+
+static void *ashs__open_scene(ashs__ctx *cx) { return cx->sc; }
+static void *ashs__open_cfg(ashs__ctx *cx) { return &cx->sc->cfg; }
+static void *ashs__open_camera(ashs__ctx *cx) { cx->sc->camera.given = 1; return &cx->sc->camera; }
+static void *ashs__open_run(ashs__ctx *cx) { return &cx->sc->run; }
+static void *ashs__open_render(ashs__ctx *cx) { return &cx->sc->render; }
+
+static void *ashs__open_clamp(ashs__ctx *cx)
+{
+    ashs_scene *sc = cx->sc;
+    ashs_clamp *c;
+    if (!ashs__grow((void **)&sc->clamps, &cx->clamp_cap, sc->clamp_count + 1, sizeof *c)) return NULL;
+    c = &sc->clamps[sc->clamp_count++];
+    memset(c, 0, sizeof *c);
+    c->line = cx->doc->sec[cx->sec].line;
+    c->enabled = 1;
+    ashs__path_defaults(&c->path);
+    return c;
+}
+
+static void *ashs__open_refine(ashs__ctx *cx)
+{
+    ashs_scene *sc = cx->sc;
+    ashs_refine *r;
+    if (!ashs__grow((void **)&sc->refines, &cx->refine_cap, sc->refine_count + 1, sizeof *r)) return NULL;
+    r = &sc->refines[sc->refine_count++];
+    memset(r, 0, sizeof *r);
+    r->line = cx->doc->sec[cx->sec].line;
+    r->enabled = 1;
+    return r;
+}
+
+static void *ashs__open_object(ashs__ctx *cx)
+{
+    ashs_scene *sc = cx->sc;
+    ashs_object *o;
+    if (!ashs__grow((void **)&sc->objects, &cx->object_cap, sc->object_count + 1, sizeof *o)) return NULL;
+    o = &sc->objects[sc->object_count++];
+    ashs__object_defaults(o, (ashs_object_type)cx->def->object_type);
+    o->line = cx->doc->sec[cx->sec].line;
+    cx->list_cap = 0;
+    return o;
+}
+
+/* Where a key of section s was given (the last time), or -1. */
+static int ashs__find(const ashs__doc *d, int s, const char *key)
+{
+    int k, found = -1;
+    for (k = 0; k < d->nent; k++)
+        if (d->ent[k].section == s && !d->ent[k].cont && strcmp(d->ent[k].key, key) == 0) found = k;
+    return found;
+}
+
+static ashs__at ashs__at_entry(const ashs__ctx *cx, const ashs__entry *e)
+{
+    ashs__at at;
+    at.file = cx->doc->file;
+    at.line = e->line;
+    at.col = e->col;
+    at.section = cx->doc->sec[e->section].name;
+    at.key = e->key;
+    at.origin = e->origin;
+    at.last_unterminated = e->line > 0 && e->line == cx->doc->last_line && !cx->doc->ends_in_newline;
+    return at;
+}
+
+/* An error about key of section s: at the key's value if it was given, else at the section's
+   header (s < 0: the section is absent and so is the line). */
+static ashs_result ashs__fail_key(ashs__ctx *cx, int s, const char *key, ashs_result code, const char *fmt, ...)
+{
+    char msg[400];
+    va_list ap;
+    int e = s >= 0 ? ashs__find(cx->doc, s, key) : -1;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    if (e >= 0) {
+        ashs__at at = ashs__at_entry(cx, &cx->doc->ent[e]);
+        return ashs__vfail(cx->err, code, &at, 0, "%s", msg);
+    }
+    if (s >= 0) return ashs__fail(cx->err, code, cx->doc->file, cx->doc->sec[s].line, cx->doc->sec[s].col, "[%s] %s", cx->doc->sec[s].name, msg);
+    return ashs__fail(cx->err, code, cx->doc->file, 0, 0, "%s", msg);
+}
+
+static const ashs__key *ashs__key_in(const ashs__key *keys, const char *name)
+{
+    for (; keys && keys->name; keys++)
+        if (strcmp(keys->name, name) == 0) return keys;
+    return NULL;
+}
+
+/* "unknown key 'stifness' in [sheet] (did you mean 'stiffness'?)" */
+static ashs_result ashs__unknown_key(ashs__ctx *cx, const ashs__entry *e)
+{
+    const char *names[80];
+    const ashs__key *k;
+    const char *near;
+    int n = 0;
+    for (k = cx->def->keys; k && k->name && n < 79; k++) names[n++] = k->name;
+    for (k = cx->def->keys2; k && k->name && n < 79; k++) names[n++] = k->name;
+    names[n] = NULL;
+    near = ashs__nearest(e->key, names, sizeof(const char *));
+    if (e->origin)
+        return ashs__fail(cx->err, ASHS_ERR_UNKNOWN, "--set", 0, 0, "%s: unknown key '%s' in [%s]%s%s%s", e->origin, e->key,
+                          cx->def->name, near ? " (did you mean '" : "", near ? near : "", near ? "'?)" : "");
+    return ashs__fail(cx->err, ASHS_ERR_UNKNOWN, cx->doc->file, e->line, e->key_col, "unknown key '%s' in [%s]%s%s%s", e->key,
+                      cx->def->name, near ? " (did you mean '" : "", near ? near : "", near ? "'?)" : "");
+}
+
+/* Parses one value into base + k->offset. */
+static ashs_result ashs__apply(ashs__ctx *cx, const ashs__key *k, const ashs__entry *e, void *base)
+{
+    char *p = (char *)base + k->offset;
+    ashs__at at = ashs__at_entry(cx, e);
+    switch (k->type) {
+    case ASHS__INT: return ashs__parse_int(cx->err, &at, k, e->value, (int *)(void *)p);
+    case ASHS__REAL:
+    case ASHS__VEC: return ashs__parse_vec(cx->err, &at, k, e->value, (double *)(void *)p);
+    case ASHS__BOOL: return ashs__parse_bool(cx->err, &at, e->value, (int *)(void *)p);
+    case ASHS__ENUM: return ashs__parse_enum(cx->err, &at, k, e->value, (int *)(void *)p);
+    case ASHS__FLAGS: return ashs__parse_flags(cx->err, &at, k, e->value, (int *)(void *)p);
+    case ASHS__STRING: return ashs__parse_string(cx->err, &at, k, e->value, p);
+    case ASHS__RANGE: return ashs__parse_range(cx->err, &at, e->value, (int *)(void *)p);
+    case ASHS__COLOUR: return ashs__parse_colour(cx->err, &at, k, e->value, (float *)(void *)p);
+    case ASHS__LIST: {
+        ashs_object *o = (ashs_object *)base; /* lists belong to obstacles only */
+        return ashs__append_list(cx->err, &at, k, e->value, &o->list, &o->list_count, &cx->list_cap);
+    }
+    }
+    return ASHS_OK;
+}
+
+/* Was this key given earlier in the same section? */
+static int ashs__earlier(const ashs__doc *d, int upto)
+{
+    int k;
+    for (k = 0; k < upto; k++)
+        if (d->ent[k].section == d->ent[upto].section && !d->ent[k].cont && strcmp(d->ent[k].key, d->ent[upto].key) == 0)
+            return k;
+    return -1;
+}
+
+/* Every entry of section s into base, in file order. */
+static ashs_result ashs__compile_entries(ashs__ctx *cx, int s, void *base)
+{
+    const ashs__doc *d = cx->doc;
+    const ashs__key *last = NULL;
+    int k;
+    for (k = 0; k < d->nent; k++) {
+        const ashs__entry *e = &d->ent[k];
+        const ashs__key *key;
+        ashs_result r;
+        int prev;
+        if (e->section != s) continue;
+        if (e->cont) {
+            if (last && last->type == ASHS__LIST) {
+                r = ashs__apply(cx, last, e, base);
+                if (r != ASHS_OK) return r;
+                continue;
+            }
+            return ashs__fail(cx->err, ASHS_ERR_SYNTAX, d->file, e->line, e->col,
+                              "this indented line continues '%s', which is not a list: remove the indentation "
+                              "(inih reads an indented line as the continuation of the key before it)", last ? last->name : e->key);
+        }
+        key = ashs__key_in(cx->def->keys, e->key);
+        if (!key) key = ashs__key_in(cx->def->keys2, e->key);
+        if (!key) return ashs__unknown_key(cx, e);
+        prev = ashs__earlier(d, k);
+        if (prev >= 0)
+            return ashs__fail(cx->err, ASHS_ERR_DUPLICATE, d->file, e->line, e->key_col, "'%s' is given twice in this [%s] (first at line %d)",
+                              e->key, cx->def->name, d->ent[prev].line);
+        r = ashs__apply(cx, key, e, base);
+        if (r != ASHS_OK) return r;
+        last = key;
+    }
+    return ASHS_OK;
+}
+
+/* Every REQUIRED key of the section must be there. */
+static ashs_result ashs__check_required(ashs__ctx *cx, int s)
+{
+    const ashs__key *tables[2];
+    int t;
+    tables[0] = cx->def->keys;
+    tables[1] = cx->def->keys2;
+    for (t = 0; t < 2; t++) {
+        const ashs__key *k;
+        for (k = tables[t]; k && k->name; k++)
+            if ((k->flags & ASHS__REQUIRED) && ashs__find(cx->doc, s, k->name) < 0)
+                return ashs__fail(cx->err, ASHS_ERR_MISSING, cx->doc->file, cx->doc->sec[s].line, cx->doc->sec[s].col,
+                                  "[%s] needs the key '%s'", cx->def->name, k->name);
+    }
+    return ASHS_OK;
+}
+
+/* >>geometry --------------------------------------------------------------------------- */
+
+static double ashs__dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+static double ashs__len3(const double *a) { return sqrt(ashs__dot3(a, a)); }
+static void ashs__cross3(const double *a, const double *b, double *o)
+{
+    o[0] = a[1] * b[2] - a[2] * b[1];
+    o[1] = a[2] * b[0] - a[0] * b[2];
+    o[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+/* Unit quaternion (w x y z) of a rotation by deg degrees about axis (need not be unit). */
+static void ashs__quat_axis_angle(const double *axis, double deg, double q[4])
+{
+    double n = ashs__len3(axis), h = 0.5 * deg * ASHS__PI / 180.0, s;
+    if (!(n > 0) || deg == 0) { q[0] = 1; q[1] = q[2] = q[3] = 0; return; }
+    s = sin(h) / n;
+    q[0] = cos(h); q[1] = axis[0] * s; q[2] = axis[1] * s; q[3] = axis[2] * s;
+}
+
+static void ashs__quat_mul(const double a[4], const double b[4], double o[4])
+{
+    double r[4];
+    r[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+    r[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
+    r[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
+    r[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
+    memcpy(o, r, sizeof r);
+}
+
+/* The rotation that takes +z to the unit vector n (a plane's normal). */
+static void ashs__quat_z_to(const double n[3], double q[4])
+{
+    double z[3] = {0, 0, 1}, axis[3], c = n[2];
+    ashs__cross3(z, n, axis);
+    if (ashs__len3(axis) < 1e-12) {
+        double x[3] = {1, 0, 0};
+        ashs__quat_axis_angle(x, c > 0 ? 0 : 180, q);
+        return;
+    }
+    ashs__quat_axis_angle(axis, acos(c < -1 ? -1 : (c > 1 ? 1 : c)) * 180.0 / ASHS__PI, q);
+}
+
+/* Two unit vectors spanning the plane normal to n (n need not be unit). */
+static void ashs__plane_basis(const double *n, double *e1, double *e2)
+{
+    double u[3], a[3] = {1, 0, 0}, len = ashs__len3(n), d;
+    int k;
+    for (k = 0; k < 3; k++) u[k] = n[k] / len;
+    if (fabs(u[0]) > 0.9) { a[0] = 0; a[1] = 1; }
+    d = ashs__dot3(a, u);
+    for (k = 0; k < 3; k++) e1[k] = a[k] - d * u[k];
+    len = ashs__len3(e1);
+    for (k = 0; k < 3; k++) e1[k] /= len;
+    ashs__cross3(u, e1, e2);
+}
+
+/* Triangles of the convex hull of a few points, by brute force: a triple is a face when no
+   point lies on its outer side. Coplanar points give overlapping triangles, which draw the
+   same. Returns the count (0 if all points lie in one plane), or -1 without memory; faces are
+   wound outwards. */
+static int ashs__hull_faces(const double *p, int n, uint32_t **faces)
+{
+    int a, b, c, m, nf = 0, cap = 0, solid = 0;
+    double scale = 0;
+    *faces = NULL;
+    for (a = 0; a < 3 * n; a++) if (fabs(p[a]) > scale) scale = fabs(p[a]);
+    for (a = 0; a < n; a++)
+        for (b = a + 1; b < n; b++)
+            for (c = b + 1; c < n; c++) {
+                double e1[3], e2[3], nr[3], len;
+                int above = 0, below = 0;
+                for (m = 0; m < 3; m++) { e1[m] = p[3 * b + m] - p[3 * a + m]; e2[m] = p[3 * c + m] - p[3 * a + m]; }
+                ashs__cross3(e1, e2, nr);
+                len = ashs__len3(nr);
+                if (!(len > 1e-12 * scale * scale)) continue;
+                for (m = 0; m < n && !(above && below); m++) {
+                    double d[3], s;
+                    int q;
+                    for (q = 0; q < 3; q++) d[q] = p[3 * m + q] - p[3 * a + q];
+                    s = ashs__dot3(d, nr) / len;
+                    if (s > 1e-9 * scale) above = 1;
+                    else if (s < -1e-9 * scale) below = 1;
+                }
+                if (above && below) continue;
+                solid |= above || below;
+                if (!ashs__grow((void **)faces, &cap, nf + 1, 3 * sizeof(uint32_t))) { ASHS_FREE(*faces); *faces = NULL; return -1; }
+                (*faces)[3 * nf] = (uint32_t)a;
+                (*faces)[3 * nf + 1] = (uint32_t)(above ? c : b); /* others below: a b c is outward */
+                (*faces)[3 * nf + 2] = (uint32_t)(above ? b : c);
+                nf++;
+            }
+    return solid ? nf : 0; /* all points in one plane: no volume */
+}
+
+/* >>obj: Wavefront files of convex parts ------------------------------------------------ */
+
+typedef struct ashs__objfile {
+    const char *path;
+    int line;
+    double *v;                /* vertices, 3 each */
+    int nv, vcap;
+    uint32_t *tri;            /* the current group's triangles, global vertex indices */
+    int ntri, tcap;
+    int *map;                 /* global vertex -> index in the current part, or -1 */
+    ashs_object *o;
+    int part_cap;
+    ashs_error *err;
+} ashs__objfile;
+
+static ashs_result ashs__obj_fail(ashs__objfile *f, ashs_result code, const char *what)
+{
+    return ashs__fail(f->err, code, f->path, f->line, 0, "%s (the [obj] at line %d)", what, f->o->line);
+}
+
+/* Turns the triangles gathered since the last `o`/`g` into one part. */
+static ashs_result ashs__obj_flush(ashs__objfile *f)
+{
+    ashs_part *part;
+    int k, np = 0;
+    if (f->ntri == 0) return ASHS_OK;
+    if (!ashs__grow((void **)&f->o->parts, &f->part_cap, f->o->part_count + 1, sizeof *part)) return ashs__obj_fail(f, ASHS_ERR_NOMEM, "out of memory");
+    part = &f->o->parts[f->o->part_count++];
+    memset(part, 0, sizeof *part);
+    f->map = (int *)ASHS_REALLOC(f->map, sizeof(int) * (size_t)(f->nv ? f->nv : 1));
+    part->points = (double *)ASHS_MALLOC(sizeof(double) * 3 * (size_t)f->nv + 1);
+    part->faces = (uint32_t *)ASHS_MALLOC(sizeof(uint32_t) * 3 * (size_t)f->ntri);
+    if (!f->map || !part->points || !part->faces) return ashs__obj_fail(f, ASHS_ERR_NOMEM, "out of memory");
+    for (k = 0; k < f->nv; k++) f->map[k] = -1;
+    for (k = 0; k < 3 * f->ntri; k++) {
+        uint32_t g = f->tri[k];
+        if (f->map[g] < 0) {
+            memcpy(part->points + 3 * np, f->v + 3 * g, 3 * sizeof(double));
+            f->map[g] = np++;
+        }
+        part->faces[k] = (uint32_t)f->map[g];
+    }
+    part->point_count = np;
+    part->face_count = f->ntri;
+    f->ntri = 0;
+    return ASHS_OK;
+}
+
+/* One "f a b c ..." line: indices 1-based or negative (relative), "i/t/n" forms; fanned. */
+static ashs_result ashs__obj_face(ashs__objfile *f, const char *s)
+{
+    uint32_t idx[3];
+    int n = 0;
+    size_t pos = 0, len;
+    while ((len = ashs__token(s, &pos)) > 0) {
+        long x = strtol(s + pos, NULL, 10);
+        if (x < 0) x += f->nv + 1;
+        if (x < 1 || x > f->nv) return ashs__obj_fail(f, ASHS_ERR_RANGE, "a face refers to a vertex that is not defined before it");
+        if (n < 2) idx[n] = (uint32_t)(x - 1);
+        else {
+            idx[2] = (uint32_t)(x - 1);
+            if (!ashs__grow((void **)&f->tri, &f->tcap, f->ntri + 1, 3 * sizeof(uint32_t))) return ashs__obj_fail(f, ASHS_ERR_NOMEM, "out of memory");
+            memcpy(f->tri + 3 * f->ntri++, idx, sizeof idx);
+            idx[1] = idx[2];
+        }
+        n++;
+        pos += len;
+    }
+    if (n < 3) return ashs__obj_fail(f, ASHS_ERR_SYNTAX, "a face needs at least 3 vertices");
+    return ASHS_OK;
+}
+
+static ashs_result ashs__obj_vertex(ashs__objfile *f, const char *s)
+{
+    double x[3];
+    char *end;
+    int k;
+    for (k = 0; k < 3; k++) {
+        x[k] = strtod(s, &end);
+        if (end == s || !(x[k] == x[k]) || x[k] - x[k] != 0) return ashs__obj_fail(f, ASHS_ERR_TYPE, "expected 'v x y z' with finite numbers");
+        s = end;
+    }
+    if (f->nv >= 1000000) return ashs__obj_fail(f, ASHS_ERR_LIMIT, "more than 1000000 vertices");
+    if (!ashs__grow((void **)&f->v, &f->vcap, f->nv + 1, 3 * sizeof(double))) return ashs__obj_fail(f, ASHS_ERR_NOMEM, "out of memory");
+    for (k = 0; k < 3; k++) f->v[3 * f->nv + k] = x[k] * f->o->scale;
+    f->nv++;
+    return ASHS_OK;
+}
+
+static ashs_result ashs__obj_line(ashs__objfile *f, char *s)
+{
+    while (ashs__is_space(*s)) s++;
+    if (s[0] == 'v' && ashs__is_space(s[1])) return ashs__obj_vertex(f, s + 2);
+    if (s[0] == 'f' && ashs__is_space(s[1])) return ashs__obj_face(f, s + 2);
+    if ((s[0] == 'o' || s[0] == 'g') && (ashs__is_space(s[1]) || !s[1])) return ashs__obj_flush(f);
+    return ASHS_OK; /* vt, vn, s, usemtl, mtllib, comments: not needed for collision */
+}
+
+static ashs_result ashs__read_file(const char *path, size_t limit, char **out, size_t *size)
+{
+    FILE *fp = fopen(path, "rb");
+    char *buf;
+    size_t n;
+    *out = NULL;
+    if (!fp) return ASHS_ERR_IO;
+    buf = (char *)ASHS_MALLOC(limit + 2);
+    if (!buf) { fclose(fp); return ASHS_ERR_NOMEM; }
+    n = fread(buf, 1, limit + 1, fp);
+    if (ferror(fp)) { fclose(fp); ASHS_FREE(buf); return ASHS_ERR_IO; }
+    fclose(fp);
+    buf[n] = '\0';
+    *out = buf;
+    *size = n;
+    return n > limit ? ASHS_ERR_LIMIT : ASHS_OK;
+}
+
+/* Loads an [obj]: one part per o/g group that has faces, points scaled. */
+static ashs_result ashs__load_obj(ashs__ctx *cx, ashs_object *o, const char *path)
+{
+    ashs__objfile f;
+    char *buf, *line;
+    size_t size;
+    ashs_result r = ashs__read_file(path, 16u << 20, &buf, &size);
+    memset(&f, 0, sizeof f);
+    f.path = path; f.o = o; f.err = cx->err;
+    if (r == ASHS_ERR_IO) { ASHS_FREE(buf); return ashs__fail(cx->err, r, cx->doc->file, o->line, 0, "[obj] cannot read '%s'", path); }
+    if (r != ASHS_OK) { ASHS_FREE(buf); return ashs__fail(cx->err, r, cx->doc->file, o->line, 0, "[obj] '%s' is larger than 16 MiB or memory ran out", path); }
+    if (memchr(buf, '\0', size)) { ASHS_FREE(buf); return ashs__fail(cx->err, ASHS_ERR_LIMIT, path, 0, 0, "a NUL byte: not an OBJ text file"); }
+    for (line = buf; r == ASHS_OK && line && *line;) {
+        char *nl = strchr(line, '\n');
+        if (nl) *nl = '\0';
+        f.line++;
+        r = ashs__obj_line(&f, line);
+        line = nl ? nl + 1 : NULL;
+    }
+    if (r == ASHS_OK) r = ashs__obj_flush(&f);
+    if (r == ASHS_OK && o->part_count == 0) r = ashs__fail(cx->err, ASHS_ERR_MISSING, path, 0, 0, "no faces: an [obj] needs convex parts made of faces");
+    ASHS_FREE(buf); ASHS_FREE(f.v); ASHS_FREE(f.tri); ASHS_FREE(f.map);
+    return r;
+}
+
+/* >>checks: what one key cannot say alone ------------------------------------------------ */
+
+static ashs_result ashs__finish_path(ashs__ctx *cx, const ashs_path *p)
+{
+    int s = cx->sec;
+    if (p->type == ASHS_PATH_CIRCLE && ashs__find(cx->doc, s, "path_radius") < 0)
+        return ashs__fail_key(cx, s, "path", ASHS_ERR_MISSING, "path = circle needs path_radius (m)");
+    if (p->type == ASHS_PATH_CIRCLE && !(ashs__len3(p->normal) > 0))
+        return ashs__fail_key(cx, s, "path_normal", ASHS_ERR_RANGE, "must not be zero");
+    if (p->stop > 0 && p->stop < p->start)
+        return ashs__fail_key(cx, s, "path_stop", ASHS_ERR_RANGE, "must be >= path_start (%g s), or 0 for never", p->start);
+    if (!(ashs__len3(p->spin_axis) > 0))
+        return ashs__fail_key(cx, s, "spin_axis", ASHS_ERR_RANGE, "must not be zero");
+    return ASHS_OK;
+}
+
+/* A clamp index against the grid: ASHS_LAST resolves to n - 1. */
+static ashs_result ashs__finish_index(ashs__ctx *cx, const char *key, const int *r, int n)
+{
+    int a = r[0] == ASHS_LAST ? n - 1 : r[0], b = r[1] == ASHS_LAST ? n - 1 : r[1];
+    if (a >= n || b >= n) return ashs__fail_key(cx, cx->sec, key, ASHS_ERR_RANGE, "index %d is outside 0..%d (the sheet has %d masses along it)", a >= n ? a : b, n - 1, n);
+    if (a > b) return ashs__fail_key(cx, cx->sec, key, ASHS_ERR_RANGE, "the range %d..%d is empty", a, b);
+    return ASHS_OK;
+}
+
+static ashs_result ashs__finish_clamp(ashs__ctx *cx, void *base)
+{
+    ashs_clamp *c = (ashs_clamp *)base;
+    ashs_result r = ashs__finish_index(cx, "i", c->i, cx->sc->cfg.nx);
+    if (r == ASHS_OK) r = ashs__finish_index(cx, "j", c->j, cx->sc->cfg.ny);
+    if (r == ASHS_OK) r = ashs__finish_path(cx, &c->path);
+    return r;
+}
+
+static ashs_result ashs__finish_refine(ashs__ctx *cx, void *base)
+{
+    ashs_refine *f = (ashs_refine *)base;
+    if (f->u0 > f->u1) return ashs__fail_key(cx, cx->sec, "u1", ASHS_ERR_RANGE, "must be >= u0 (%g)", f->u0);
+    if (f->v0 > f->v1) return ashs__fail_key(cx, cx->sec, "v1", ASHS_ERR_RANGE, "must be >= v0 (%g)", f->v0);
+    if (f->level > cx->sc->cfg.max_level)
+        return ashs__fail_key(cx, cx->sec, "level", ASHS_ERR_RANGE, "must be <= adaptivity.max_level (%d)", cx->sc->cfg.max_level);
+    return ASHS_OK;
+}
+
+/* Principal moments of the solid shape of mass m, when the type has a formula. */
+static int ashs__default_inertia(ashs_object *o)
+{
+    double m = o->mass, r = o->radius, h = o->half_height, *e = o->half_extents;
+    switch (o->type) {
+    case ASHS_BOX:
+        o->inertia[0] = m / 3 * (e[1] * e[1] + e[2] * e[2]);
+        o->inertia[1] = m / 3 * (e[0] * e[0] + e[2] * e[2]);
+        o->inertia[2] = m / 3 * (e[0] * e[0] + e[1] * e[1]);
+        return 1;
+    case ASHS_SPHERE: o->inertia[0] = o->inertia[1] = o->inertia[2] = 0.4 * m * r * r; return 1;
+    case ASHS_CAPSULE: h += 0.5 * r; /* as a cylinder of about the same length */ /* fall through */
+    case ASHS_CYLINDER:
+        o->inertia[0] = o->inertia[1] = m * (3 * r * r + 4 * h * h) / 12;
+        o->inertia[2] = 0.5 * m * r * r;
+        return 1;
+    default: return 0;
+    }
+}
+
+static ashs_result ashs__finish_motion(ashs__ctx *cx, ashs_object *o)
+{
+    int s = cx->sec;
+    if (o->motion == ASHS_KINEMATIC && o->path.type == ASHS_PATH_NONE && o->path.spin == 0)
+        return ashs__fail_key(cx, s, "motion", ASHS_ERR_MISSING, "motion = kinematic needs a path (line or circle) or a spin");
+    if (o->motion != ASHS_KINEMATIC && (o->path.type != ASHS_PATH_NONE || o->path.spin != 0))
+        return ashs__fail_key(cx, s, o->path.type != ASHS_PATH_NONE ? "path" : "spin", ASHS_ERR_RANGE, "only a body with motion = kinematic follows a path or spins");
+    if (o->motion != ASHS_DYNAMIC) return ASHS_OK;
+    if (o->type == ASHS_PLANE) return ashs__fail_key(cx, s, "motion", ASHS_ERR_RANGE, "a plane cannot be dynamic");
+    if (ashs__find(cx->doc, s, "mass") < 0) return ashs__fail_key(cx, s, "motion", ASHS_ERR_MISSING, "motion = dynamic needs mass (kg)");
+    o->inertia_given = ashs__find(cx->doc, s, "inertia") >= 0;
+    if (!o->inertia_given && !ashs__default_inertia(o))
+        return ashs__fail_key(cx, s, "motion", ASHS_ERR_MISSING, "a dynamic [%s] needs inertia (kg m^2): it has no formula", cx->def->name);
+    return ASHS_OK;
+}
+
+static ashs_result ashs__finish_hull(ashs__ctx *cx, ashs_object *o)
+{
+    int n = o->list_count / 3, nf;
+    uint32_t *faces;
+    if (o->list_count % 3) return ashs__fail_key(cx, cx->sec, "points", ASHS_ERR_TYPE, "needs x y z triples (got %d numbers)", o->list_count);
+    if (n < 4 || n > ASHS_MAX_HULL_POINTS)
+        return ashs__fail_key(cx, cx->sec, "points", ASHS_ERR_RANGE, "needs 4..%d points (got %d; use an [obj] for more)", ASHS_MAX_HULL_POINTS, n);
+    nf = ashs__hull_faces(o->list, n, &faces);
+    if (nf < 0) return ashs__fail(cx->err, ASHS_ERR_NOMEM, cx->doc->file, o->line, 0, "out of memory");
+    if (nf < 4) { ASHS_FREE(faces); return ashs__fail_key(cx, cx->sec, "points", ASHS_ERR_RANGE, "the points are coplanar: a hull needs volume"); }
+    o->parts = (ashs_part *)ASHS_MALLOC(sizeof *o->parts);
+    if (!o->parts) { ASHS_FREE(faces); return ashs__fail(cx->err, ASHS_ERR_NOMEM, cx->doc->file, o->line, 0, "out of memory"); }
+    o->part_count = 1;
+    o->parts[0].points = o->list; /* shared with list: freed once, see ashs__free_compiled */
+    o->parts[0].point_count = n;
+    o->parts[0].faces = faces;
+    o->parts[0].face_count = nf;
+    return ASHS_OK;
+}
+
+static ashs_result ashs__finish_cup(ashs__ctx *cx, ashs_object *o)
+{
+    if (o->wall == 0) o->wall = o->radius / 10;
+    if (o->base == 0) o->base = o->wall;
+    if (o->handle_size == 0) o->handle_size = 1.5 * o->wall;
+    if (o->handle_reach == 0) o->handle_reach = o->radius / 2;
+    if (o->handle_height == 0) o->handle_height = o->height / 2;
+    if (!(o->wall < o->radius)) return ashs__fail_key(cx, cx->sec, "wall", ASHS_ERR_RANGE, "must be < radius (%g m)", o->radius);
+    if (!(o->base < o->height)) return ashs__fail_key(cx, cx->sec, "base", ASHS_ERR_RANGE, "must be < height (%g m)", o->height);
+    if (!(o->handle_height + o->handle_size <= o->height))
+        return ashs__fail_key(cx, cx->sec, "handle_height", ASHS_ERR_RANGE, "handle_height + handle_size must be <= height (%g m)", o->height);
+    return ASHS_OK;
+}
+
+static ashs_result ashs__finish_poles(ashs__ctx *cx, ashs_object *o)
+{
+    if (o->list_count % 2 || o->list_count == 0)
+        return ashs__fail_key(cx, cx->sec, "centres", ASHS_ERR_TYPE, "needs x y pairs (got %d numbers)", o->list_count);
+    if (o->list_count / 2 > 4096) return ashs__fail_key(cx, cx->sec, "centres", ASHS_ERR_LIMIT, "more than 4096 poles");
+    if (!(o->z1 > o->z0)) return ashs__fail_key(cx, cx->sec, "z1", ASHS_ERR_RANGE, "must be > z0 (%g m)", o->z0);
+    return ASHS_OK;
+}
+
+/* Resolves an [obj] file against the scene's directory (absolute paths stay). */
+static ashs_result ashs__finish_objfile(ashs__ctx *cx, ashs_object *o)
+{
+    char path[2 * ASHS_MAX_PATH + 2];
+    if (!cx->allow_files) return ashs__fail_key(cx, cx->sec, "file", ASHS_ERR_IO, "this scene was not loaded from a file, so it may read no [obj] files");
+    if (o->file[0] == '/' || !cx->sc->dir[0]) ashs__copy(path, sizeof path, o->file);
+    else snprintf(path, sizeof path, "%s/%s", cx->sc->dir, o->file);
+    return ashs__load_obj(cx, o, path);
+}
+
+static ashs_result ashs__finish_shape(ashs__ctx *cx, ashs_object *o)
+{
+#ifndef ASH_USE_CCD
+    if (o->type == ASHS_HULL || o->type == ASHS_OBJ)
+        return ashs__fail(cx->err, ASHS_ERR_RANGE, cx->doc->file, o->line, 0, "[%s] needs adaptive_sheet built with -DASH_USE_CCD (libccd)", cx->def->name);
+#endif
+    switch (o->type) {
+    case ASHS_PLANE:
+        if (!(ashs__len3(o->normal) > 0)) return ashs__fail_key(cx, cx->sec, "normal", ASHS_ERR_RANGE, "must not be zero");
+        if (o->rotation[3] != 0) return ashs__fail_key(cx, cx->sec, "rotation", ASHS_ERR_RANGE, "a plane is turned by its normal, not by rotation");
+        return ASHS_OK;
+    case ASHS_HULL: return ashs__finish_hull(cx, o);
+    case ASHS_OBJ: return ashs__finish_objfile(cx, o);
+    case ASHS_CUP: return ashs__finish_cup(cx, o);
+    case ASHS_POLES: return ashs__finish_poles(cx, o);
+    default: return ASHS_OK;
+    }
+}
+
+static ashs_result ashs__finish_object(ashs__ctx *cx, void *base)
+{
+    ashs_object *o = (ashs_object *)base;
+    ashs_result r;
+    if (o->rotation[3] != 0 && !(ashs__len3(o->rotation) > 0))
+        return ashs__fail_key(cx, cx->sec, "rotation", ASHS_ERR_RANGE, "the axis (first three numbers) must not be zero");
+    ashs__quat_axis_angle(o->rotation, o->rotation[3], o->quat);
+    if (o->type == ASHS_PLANE) {
+        double n[3];
+        int k;
+        for (k = 0; k < 3; k++) n[k] = o->normal[k] / (ashs__len3(o->normal) > 0 ? ashs__len3(o->normal) : 1);
+        ashs__quat_z_to(n, o->quat);
+    }
+    if (o->friction_kinetic > o->friction_static)
+        return ashs__fail_key(cx, cx->sec, "friction_kinetic", ASHS_ERR_RANGE, "must be <= friction_static (%g)", o->friction_static);
+    r = ashs__finish_path(cx, &o->path);
+    if (r == ASHS_OK) r = ashs__finish_motion(cx, o);
+    if (r == ASHS_OK) r = ashs__finish_shape(cx, o);
+    return r;
+}
+
+static ashs_result ashs__finish_camera(ashs__ctx *cx, void *base)
+{
+    ashs_camera *c = (ashs_camera *)base;
+    double f[3], s[3];
+    int k;
+    for (k = 0; k < 3; k++) f[k] = c->target[k] - c->eye[k];
+    if (!(ashs__len3(f) > 0)) return ashs__fail_key(cx, cx->sec, "target", ASHS_ERR_RANGE, "must differ from eye");
+    ashs__cross3(f, c->up, s);
+    if (!(ashs__len3(s) > 1e-9 * ashs__len3(f) * ashs__len3(c->up)))
+        return ashs__fail_key(cx, cx->sec, "up", ASHS_ERR_RANGE, "must not be zero or parallel to the view (target - eye)");
+    if (!(c->far_z > c->near_z)) return ashs__fail_key(cx, cx->sec, "far", ASHS_ERR_RANGE, "must be > near (%g m)", c->near_z);
+    return ASHS_OK;
+}
+
+static ashs_result ashs__finish_render(ashs__ctx *cx, void *base)
+{
+    ashs_render_cfg *r = (ashs_render_cfg *)base;
+    if (r->samples != 0 && r->samples != 1 && r->samples != 2 && r->samples != 4 && r->samples != 8)
+        return ashs__fail_key(cx, cx->sec, "samples", ASHS_ERR_RANGE, "must be 0, 1, 2, 4 or 8 (got %d)", r->samples);
+    if (!(ashs__len3(r->light) > 0)) return ashs__fail_key(cx, cx->sec, "light", ASHS_ERR_RANGE, "must not be zero");
+    return ASHS_OK;
+}
+
+/* >>sections --------------------------------------------------------------------------- */
+
+#define ASHS__OBSTACLE(name, keys, type) {name, 1, 0, keys, ashs__object_keys, type, ashs__open_object, ashs__finish_object}
+
+static const ashs__secdef ashs__secdefs[] = {
+    {"scene", 0, 0, ashs__scene_keys, NULL, -1, ashs__open_scene, NULL},
+    {"sheet", 0, 1, ashs__sheet_keys, NULL, -1, ashs__open_cfg, NULL},
+    {"solver", 0, 0, ashs__solver_keys, NULL, -1, ashs__open_cfg, NULL},
+    {"adaptivity", 0, 0, ashs__adapt_keys, NULL, -1, ashs__open_cfg, NULL},
+    {"clamp", 1, 0, ashs__clamp_keys, NULL, -1, ashs__open_clamp, ashs__finish_clamp},
+    {"refine", 1, 0, ashs__refine_keys, NULL, -1, ashs__open_refine, ashs__finish_refine},
+    ASHS__OBSTACLE("box", ashs__box_keys, ASHS_BOX),
+    ASHS__OBSTACLE("sphere", ashs__sphere_keys, ASHS_SPHERE),
+    ASHS__OBSTACLE("capsule", ashs__capsule_keys, ASHS_CAPSULE),
+    ASHS__OBSTACLE("cylinder", ashs__capsule_keys, ASHS_CYLINDER),
+    ASHS__OBSTACLE("plane", ashs__plane_keys, ASHS_PLANE),
+    ASHS__OBSTACLE("hull", ashs__hull_keys, ASHS_HULL),
+    ASHS__OBSTACLE("obj", ashs__obj_keys, ASHS_OBJ),
+    ASHS__OBSTACLE("cup", ashs__cup_keys, ASHS_CUP),
+    ASHS__OBSTACLE("poles", ashs__poles_keys, ASHS_POLES),
+    {"camera", 0, 0, ashs__camera_keys, NULL, -1, ashs__open_camera, ashs__finish_camera},
+    {"run", 0, 1, ashs__run_keys, NULL, -1, ashs__open_run, NULL},
+    {"render", 0, 0, ashs__render_keys, NULL, -1, ashs__open_render, ashs__finish_render},
+    {NULL, 0, 0, NULL, NULL, -1, NULL, NULL}};
+
+enum { ASHS__NDEFS = sizeof ashs__secdefs / sizeof ashs__secdefs[0] - 1 };
+
+ASHSDEF const char *ashs_object_type_name(ashs_object_type type)
+{
+    int k;
+    for (k = 0; k < ASHS__NDEFS; k++)
+        if (ashs__secdefs[k].object_type == (int)type) return ashs__secdefs[k].name;
+    return "?";
+}
+
+static int ashs__def_index(const char *name)
+{
+    int k;
+    for (k = 0; k < ASHS__NDEFS; k++)
+        if (strcmp(ashs__secdefs[k].name, name) == 0) return k;
+    return -1;
+}
+
+/* The first doc section called name, or -1. */
+static int ashs__sec_of(const ashs__doc *d, const char *name)
+{
+    int k;
+    for (k = 0; k < d->nsec; k++)
+        if (strcmp(d->sec[k].name, name) == 0) return k;
+    return -1;
+}
+
+static ashs_result ashs__unknown_section(ashs__ctx *cx, int s)
+{
+    const ashs__section *sec = &cx->doc->sec[s];
+    const char *near = ashs__nearest(sec->name, &ashs__secdefs[0].name, sizeof ashs__secdefs[0]);
+    return ashs__fail(cx->err, ASHS_ERR_UNKNOWN, cx->doc->file, sec->line, sec->col, "unknown section [%s]%s%s%s", sec->name,
+                      near ? " (did you mean [" : "", near ? near : "", near ? "]?)" : "");
+}
+
+/* Pass 1: every section's keys into the scene. */
+static ashs_result ashs__compile_sections(ashs__ctx *cx)
+{
+    int s, first[ASHS__NDEFS], k;
+    for (k = 0; k < ASHS__NDEFS; k++) first[k] = 0;
+    for (s = 0; s < cx->doc->nsec; s++) {
+        int d = ashs__def_index(cx->doc->sec[s].name);
+        void *base;
+        ashs_result r;
+        if (d < 0) return ashs__unknown_section(cx, s);
+        if (!ashs__secdefs[d].repeated && first[d])
+            return ashs__fail(cx->err, ASHS_ERR_DUPLICATE, cx->doc->file, cx->doc->sec[s].line, cx->doc->sec[s].col,
+                              "[%s] appears again (first at line %d); only [clamp], [refine] and obstacle sections repeat",
+                              cx->doc->sec[s].name, first[d]);
+        if (!first[d]) first[d] = cx->doc->sec[s].line > 0 ? cx->doc->sec[s].line : -1;
+        cx->sec = s;
+        cx->def = &ashs__secdefs[d];
+        base = cx->def->open(cx);
+        if (!base) return ashs__fail(cx->err, ASHS_ERR_NOMEM, cx->doc->file, 0, 0, "out of memory");
+        r = ashs__compile_entries(cx, s, base);
+        if (r == ASHS_OK) r = ashs__check_required(cx, s);
+        if (r != ASHS_OK) return r;
+    }
+    for (k = 0; k < ASHS__NDEFS; k++)
+        if (ashs__secdefs[k].required && !first[k])
+            return ashs__fail(cx->err, ASHS_ERR_MISSING, cx->doc->file, 0, 0, "no [%s] section: every scene needs [sheet] and [run] (with steps)",
+                              ashs__secdefs[k].name);
+    return ASHS_OK;
+}
+
+/* Pass 3: the checks of each section, now that the sheet is known (sections come in any
+   order). The k-th section of a kind is the k-th item of its array. */
+static ashs_result ashs__finish_sections(ashs__ctx *cx)
+{
+    int s, nclamp = 0, nrefine = 0, nobj = 0;
+    for (s = 0; s < cx->doc->nsec; s++) {
+        const ashs__secdef *def = &ashs__secdefs[ashs__def_index(cx->doc->sec[s].name)];
+        void *base;
+        ashs_result r;
+        if (!def->finish) continue;
+        cx->sec = s;
+        cx->def = def;
+        if (def->open == ashs__open_clamp) base = &cx->sc->clamps[nclamp++];
+        else if (def->open == ashs__open_refine) base = &cx->sc->refines[nrefine++];
+        else if (def->open == ashs__open_object) base = &cx->sc->objects[nobj++];
+        else base = def->open(cx);
+        r = def->finish(cx, base);
+        if (r != ASHS_OK) return r;
+    }
+    return ASHS_OK;
+}
+
+/* >>sheet: [sheet], [solver] and [adaptivity] into an ash_desc --------------------------- */
+
+static ashs_result ashs__finish_axes(ashs__ctx *cx, int sh)
+{
+    ashs_sheet_cfg *c = &cx->sc->cfg;
+    double lu = ashs__len3(c->axis_u), lv = ashs__len3(c->axis_v), x[3];
+    int k;
+    if (!(lu > 1e-12)) return ashs__fail_key(cx, sh, "axis_u", ASHS_ERR_RANGE, "must not be zero");
+    if (!(lv > 1e-12)) return ashs__fail_key(cx, sh, "axis_v", ASHS_ERR_RANGE, "must not be zero");
+    for (k = 0; k < 3; k++) { c->axis_u[k] /= lu; c->axis_v[k] /= lv; }
+    ashs__cross3(c->axis_u, c->axis_v, x);
+    if (!(ashs__len3(x) > 1e-6)) return ashs__fail_key(cx, sh, "axis_v", ASHS_ERR_RANGE, "must not be parallel to axis_u");
+    return ASHS_OK;
+}
+
+static void ashs__make_desc(ashs_scene *sc)
+{
+    const ashs_sheet_cfg *c = &sc->cfg;
+    ash_desc d = ash_desc_default();
+    int k;
+    d.nx = c->nx; d.ny = c->ny; d.size_x = c->size[0]; d.size_y = c->size[1];
+    for (k = 0; k < 3; k++) {
+        d.origin[k] = c->origin[k]; d.axis_u[k] = c->axis_u[k]; d.axis_v[k] = c->axis_v[k]; d.gravity[k] = c->gravity[k];
+    }
+    d.mass = c->mass; d.stiffness = c->stiffness; d.damping = c->damping; d.drag = c->drag; d.thickness = c->thickness;
+    d.time_step = c->time_step; d.substeps = c->substeps; d.check_stability = c->check_stability;
+    d.integrator = c->integrator == 0 ? ASH_EXPLICIT_EULER : (c->integrator == 1 ? ASH_SYMPLECTIC_EULER : ASH_IMPLICIT_EULER);
+    d.rule = c->rule == 0 ? ASH_RULE_PAPER : ASH_RULE_CONSISTENT;
+    d.adaptive = c->adaptive; d.split_angle = c->split_angle; d.split_angle_step = c->split_angle_step;
+    d.max_level = c->max_level; d.initial_room = c->initial_room; d.start_level = c->start_level;
+    sc->desc = d;
+}
+
+/* The library would refuse these only at ash_create; say so now, at the right key. */
+static ashs_result ashs__finish_stability(ashs__ctx *cx, int so, int sh)
+{
+    const ash_desc *d = &cx->sc->desc;
+    double bound;
+    if (d->integrator == ASH_IMPLICIT_EULER) {
+#ifndef ASH_USE_CHOLMOD
+        return ashs__fail_key(cx, so, "integrator", ASHS_ERR_RANGE, "implicit needs adaptive_sheet built with ASH_USE_CHOLMOD; "
+                              "this build has none (use symplectic or explicit)");
+#else
+        return ASHS_OK;
+#endif
+    }
+    bound = ash_stable_substep(d);
+    if (!(bound > 0))
+        return ashs__fail_key(cx, sh, "damping", ASHS_ERR_RANGE, "explicit Euler has no stable sub-step without damping: "
+                              "set damping > 0 or integrator = symplectic");
+    if (d->substeps == 0 && ceil(d->time_step / (0.9 * bound)) > 1000000)
+        return ashs__fail_key(cx, so, "time_step", ASHS_ERR_RANGE, "needs %.3g sub-steps per step to be stable (at most 1000000)",
+                              ceil(d->time_step / (0.9 * bound)));
+    if (d->substeps > 0 && d->check_stability && !(d->time_step / d->substeps < bound))
+        return ashs__fail_key(cx, so, "substeps", ASHS_ERR_RANGE, "sub-step %g s exceeds the stability bound %g s: raise substeps to %.0f, "
+                              "or set substeps = 0 (automatic)", d->time_step / d->substeps, bound, ceil(d->time_step / (0.9 * bound)));
+    return ASHS_OK;
+}
+
+/* Pass 2: the sheet, before the sections that refer to it. */
+static ashs_result ashs__finish_sheet(ashs__ctx *cx)
+{
+    ashs_sheet_cfg *c = &cx->sc->cfg;
+    int sh = ashs__sec_of(cx->doc, "sheet"), so = ashs__sec_of(cx->doc, "solver"), ad = ashs__sec_of(cx->doc, "adaptivity");
+    double nodes;
+    ashs_result r;
+    if (c->ny == 0) c->ny = c->nx;
+    r = ashs__finish_axes(cx, sh);
+    if (r != ASHS_OK) return r;
+    if (c->start_level > c->max_level) return ashs__fail_key(cx, ad, "start_level", ASHS_ERR_RANGE, "must be <= max_level (%d)", c->max_level);
+    nodes = (ldexp(c->nx - 1.0, c->max_level) + 1) * (ldexp(c->ny - 1.0, c->max_level) + 1);
+    if (nodes > 1073741824.0)
+        return ashs__fail_key(cx, ad, "max_level", ASHS_ERR_RANGE, "a %d x %d sheet refined to level %d needs %.3g grid nodes (at most 2^30): "
+                              "lower max_level or nx, ny", c->nx, c->ny, c->max_level, nodes);
+    ashs__make_desc(cx->sc);
+    return ashs__finish_stability(cx, so, sh);
+}
+
+/* >>scene: load, free, override ----------------------------------------------------------- */
+
+static void ashs__free_compiled(ashs_scene *sc)
+{
+    int k, p;
+    for (k = 0; k < sc->object_count; k++) {
+        ashs_object *o = &sc->objects[k];
+        for (p = 0; p < o->part_count; p++) {
+            if (o->parts[p].points != o->list) ASHS_FREE(o->parts[p].points);
+            ASHS_FREE(o->parts[p].faces);
+        }
+        ASHS_FREE(o->parts);
+        ASHS_FREE(o->list);
+    }
+    ASHS_FREE(sc->objects);
+    ASHS_FREE(sc->clamps);
+    ASHS_FREE(sc->refines);
+    sc->objects = NULL; sc->clamps = NULL; sc->refines = NULL;
+    sc->object_count = sc->clamp_count = sc->refine_count = 0;
+}
+
+/* Compiles doc into a fresh scene body: all three passes. */
+static ashs_result ashs__compile(ashs__doc *doc, ashs_scene *sc, int allow_files, ashs_error *err)
+{
+    ashs__ctx cx;
+    ashs_result r;
+    memset(&cx, 0, sizeof cx);
+    cx.doc = doc; cx.sc = sc; cx.err = err; cx.allow_files = allow_files;
+    ashs__scene_defaults(sc);
+    r = ashs__compile_sections(&cx);
+    if (r == ASHS_OK) r = ashs__finish_sheet(&cx);
+    if (r == ASHS_OK) r = ashs__finish_sections(&cx);
+    if (r != ASHS_OK) ashs__free_compiled(sc);
+    return r;
+}
+
+/* The scene's name and directory from its path: "examples/fig6_cup.ini" -> "fig6_cup". */
+static void ashs__names_from_path(ashs_scene *sc, const char *path)
+{
+    const char *slash = strrchr(path, '/'), *base = slash ? slash + 1 : path, *dot = strrchr(base, '.');
+    size_t n = dot && dot > base ? (size_t)(dot - base) : strlen(base);
+    ashs__copy(sc->file, sizeof sc->file, path);
+    if (slash) {
+        size_t dn = (size_t)(slash - path);
+        if (dn >= sizeof sc->dir) dn = sizeof sc->dir - 1;
+        memcpy(sc->dir, path, dn);
+        sc->dir[dn] = '\0';
+        if (dn == 0) ashs__copy(sc->dir, sizeof sc->dir, "/");
+    }
+    if (n >= sizeof sc->name) n = sizeof sc->name - 1;
+    memcpy(sc->name, base, n);
+    sc->name[n] = '\0';
+}
+
+static ashs_result ashs__load_buffer(const char *buf, size_t size, const char *name, const char *dir, int allow_files,
+                                     ashs_scene **out, ashs_error *err)
+{
+    ashs_scene *sc = (ashs_scene *)ASHS_MALLOC(sizeof *sc);
+    ashs__doc *doc = (ashs__doc *)ASHS_MALLOC(sizeof *doc);
+    char keep_name[ASHS_MAX_NAME];
+    ashs_result r;
+    if (!sc || !doc) { ASHS_FREE(sc); ASHS_FREE(doc); return ashs__fail(err, ASHS_ERR_NOMEM, name, 0, 0, "out of memory"); }
+    memset(sc, 0, sizeof *sc);
+    memset(doc, 0, sizeof *doc);
+    ashs__copy(doc->file, sizeof doc->file, name);
+    if (allow_files) ashs__names_from_path(sc, name);
+    else ashs__copy(sc->name, sizeof sc->name, name);
+    if (dir) ashs__copy(sc->dir, sizeof sc->dir, dir);
+    ashs__copy(keep_name, sizeof keep_name, sc->name);
+    r = ashs__parse(doc, buf, size, err);
+    if (r == ASHS_OK) r = ashs__compile(doc, sc, allow_files, err);
+    if (r != ASHS_OK) { ashs__doc_free(doc); ASHS_FREE(sc); return r; }
+    if (!sc->name[0]) ashs__copy(sc->name, sizeof sc->name, keep_name);
+    sc->doc = doc;
+    *out = sc;
+    return ASHS_OK;
+}
+
+ASHSDEF ashs_result ashs_load(const char *path, ashs_scene **out, ashs_error *err)
+{
+    ashs_error local;
+    char *buf;
+    size_t size;
+    ashs_result r;
+    if (!err) err = &local;
+    ashs__clear_error(err);
+    if (!out) return ashs__fail(err, ASHS_ERR_NULL, "", 0, 0, "out is NULL");
+    *out = NULL;
+    if (!path) return ashs__fail(err, ASHS_ERR_NULL, "", 0, 0, "path is NULL");
+    r = ashs__read_file(path, ASHS_MAX_FILE, &buf, &size);
+    if (r == ASHS_ERR_IO) { ASHS_FREE(buf); return ashs__fail(err, r, path, 0, 0, "cannot open or read the file"); }
+    if (r == ASHS_ERR_LIMIT) { ASHS_FREE(buf); return ashs__fail(err, r, path, 0, 0, "the file is larger than %d bytes", ASHS_MAX_FILE); }
+    if (r != ASHS_OK) { ASHS_FREE(buf); return ashs__fail(err, r, path, 0, 0, "out of memory"); }
+    r = ashs__load_buffer(buf, size, path, NULL, 1, out, err);
+    ASHS_FREE(buf);
+    return r;
+}
+
+ASHSDEF ashs_result ashs_load_memory(const void *data, size_t size, const char *name, const char *base_dir, ashs_scene **out,
+                                     ashs_error *err)
+{
+    ashs_error local;
+    if (!err) err = &local;
+    ashs__clear_error(err);
+    if (!out) return ashs__fail(err, ASHS_ERR_NULL, "", 0, 0, "out is NULL");
+    *out = NULL;
+    if (!data && size) return ashs__fail(err, ASHS_ERR_NULL, "", 0, 0, "data is NULL");
+    return ashs__load_buffer(size ? (const char *)data : "", size, name ? name : "(memory)", base_dir, base_dir != NULL, out, err);
+}
+
+ASHSDEF void ashs_free(ashs_scene *sc)
+{
+    if (!sc) return;
+    ashs__free_compiled(sc);
+    ashs__doc_free(sc->doc);
+    ASHS_FREE(sc);
+}
+
+ASHSDEF const char *ashs_last_error(const ashs_scene *sc) { return sc ? sc->error.text : "scene is NULL"; }
+
+ASHSDEF int ashs_fuzz_one(const uint8_t *data, size_t size)
+{
+    ashs_scene *sc = NULL;
+    ashs_error err;
+    if (ashs_load_memory(data, size, "fuzz", NULL, &sc, &err) == ASHS_OK) ashs_free(sc);
+    return 0;
+}
+
+/* Splits "section.key" or "section.N.key". Returns 0 if malformed; n is 0 when not given. */
+static int ashs__split_key(const char *full, char *sec, char *key, int *n)
+{
+    const char *d1 = strchr(full, '.'), *d2;
+    size_t ls;
+    *n = 0;
+    if (!d1 || d1 == full) return 0;
+    ls = (size_t)(d1 - full);
+    if (ls >= ASHS__KEY_MAX) return 0;
+    memcpy(sec, full, ls);
+    sec[ls] = '\0';
+    d2 = strchr(d1 + 1, '.');
+    if (d2) {
+        char *end;
+        long x = strtol(d1 + 1, &end, 10);
+        if (end != d2 || x < 1 || x > 1000000) return 0;
+        *n = (int)x;
+        d1 = d2;
+    }
+    if (!d1[1] || strlen(d1 + 1) >= ASHS__KEY_MAX || strchr(d1 + 1, '.')) return 0;
+    ashs__copy(key, ASHS__KEY_MAX, d1 + 1);
+    return 1;
+}
+
+/* The doc section an override names; a unique section the file lacks is created. */
+static ashs_result ashs__set_section(ashs_scene *sc, const char *sec, int n, const char *full, int *out)
+{
+    ashs__doc *d = sc->doc;
+    int def = ashs__def_index(sec), count = 0, k, pick = -1;
+    ashs_error *e = &sc->error;
+    if (def < 0) {
+        const char *near = ashs__nearest(sec, &ashs__secdefs[0].name, sizeof ashs__secdefs[0]);
+        return ashs__fail(e, ASHS_ERR_UNKNOWN, "--set", 0, 0, "%s: unknown section [%s]%s%s%s", full, sec,
+                          near ? " (did you mean [" : "", near ? near : "", near ? "]?)" : "");
+    }
+    for (k = 0; k < d->nsec; k++)
+        if (strcmp(d->sec[k].name, sec) == 0 && (++count == n || (n == 0 && pick < 0))) pick = k;
+    if (n == 0 && count > 1)
+        return ashs__fail(e, ASHS_ERR_RANGE, "--set", 0, 0, "%s: the scene has %d [%s] sections: say which, as %s.N.key", full, count, sec, sec);
+    if (n > count && !(count == 0 && n == 1 && !ashs__secdefs[def].repeated))
+        return ashs__fail(e, ASHS_ERR_RANGE, "--set", 0, 0, "%s: the scene has %d [%s] section%s", full, count, sec, count == 1 ? "" : "s");
+    if (pick < 0) {
+        if (ashs__secdefs[def].repeated)
+            return ashs__fail(e, ASHS_ERR_RANGE, "--set", 0, 0, "%s: the scene has no [%s] to change", full, sec);
+        if (ashs__add_section(d, sec, strlen(sec), 0, 0) != ASHS_OK) return ashs__fail(e, ASHS_ERR_NOMEM, "--set", 0, 0, "out of memory");
+        pick = d->nsec - 1;
+    }
+    *out = pick;
+    return ASHS_OK;
+}
+
+/* Recompiles after an override; on success the new body replaces the old one. */
+static ashs_result ashs__recompile(ashs_scene *sc)
+{
+    ashs_scene tmp;
+    ashs_result r;
+    memset(&tmp, 0, sizeof tmp);
+    memcpy(tmp.name, sc->name, sizeof tmp.name);
+    memcpy(tmp.file, sc->file, sizeof tmp.file);
+    memcpy(tmp.dir, sc->dir, sizeof tmp.dir);
+    tmp.description[0] = '\0';
+    r = ashs__compile(sc->doc, &tmp, sc->file[0] != '\0' || sc->dir[0] != '\0', &sc->error);
+    if (r != ASHS_OK) return r;
+    ashs__free_compiled(sc);
+    tmp.doc = sc->doc;
+    tmp.error = sc->error;
+    *sc = tmp;
+    return ASHS_OK;
+}
+
+ASHSDEF ashs_result ashs_set(ashs_scene *sc, const char *key, const char *value)
+{
+    char sec[ASHS__KEY_MAX], name[ASHS__KEY_MAX], full[400], *old_value = NULL, *old_origin = NULL;
+    int n, s = -1, e, added = 0, k, old_line = 0, old_nsec;
+    ashs__doc *d;
+    ashs_result r;
+    if (!sc) return ASHS_ERR_NULL;
+    ashs__clear_error(&sc->error);
+    if (!key || !value) return ashs__fail(&sc->error, ASHS_ERR_NULL, "--set", 0, 0, "key or value is NULL");
+    d = sc->doc;
+    snprintf(full, sizeof full, "%s=%s", key, value);
+    if (!ashs__split_key(key, sec, name, &n))
+        return ashs__fail(&sc->error, ASHS_ERR_SYNTAX, "--set", 0, 0, "%s: expected section.key=value or section.N.key=value", full);
+    if (strlen(value) > ASHS_MAX_LINE) return ashs__fail(&sc->error, ASHS_ERR_LIMIT, "--set", 0, 0, "%.40s...: the value is longer than %d characters", full, ASHS_MAX_LINE);
+    old_nsec = d->nsec;
+    r = ashs__set_section(sc, sec, n, full, &s);
+    if (r != ASHS_OK) return r;
+    e = ashs__find(d, s, name);
+    if (e < 0) {
+        if (ashs__add_entry(d, s, name, value, 0, 0, 0, 0) != ASHS_OK) return ashs__fail(&sc->error, ASHS_ERR_NOMEM, "--set", 0, 0, "out of memory");
+        e = d->nent - 1;
+        added = 1;
+    } else {
+        old_value = d->ent[e].value;
+        old_origin = d->ent[e].origin;
+        old_line = d->ent[e].line;
+        d->ent[e].value = ashs__strdup(value);
+        if (!d->ent[e].value) { d->ent[e].value = old_value; return ashs__fail(&sc->error, ASHS_ERR_NOMEM, "--set", 0, 0, "out of memory"); }
+        d->ent[e].origin = NULL;
+        d->ent[e].line = 0;
+        for (k = e + 1; k < d->nent && d->ent[k].cont && d->ent[k].section == s; k++) d->ent[k].section = -2 - s; /* hidden */
+    }
+    d->ent[e].origin = ashs__strdup(full);
+    r = d->ent[e].origin ? ashs__recompile(sc) : ashs__fail(&sc->error, ASHS_ERR_NOMEM, "--set", 0, 0, "out of memory");
+    if (r == ASHS_OK) {
+        ASHS_FREE(old_value);
+        ASHS_FREE(old_origin);
+        for (k = 0; k < d->nent; k++) if (d->ent[k].section <= -2) d->ent[k].section = -1; /* removed for good */
+        return ASHS_OK;
+    }
+    /* undo: the scene stays exactly as it was */
+    ASHS_FREE(d->ent[e].origin);
+    if (added) { ASHS_FREE(d->ent[e].value); d->nent--; }
+    else {
+        ASHS_FREE(d->ent[e].value);
+        d->ent[e].value = old_value; d->ent[e].origin = old_origin; d->ent[e].line = old_line;
+        for (k = 0; k < d->nent; k++) if (d->ent[k].section <= -2) d->ent[k].section = -2 - d->ent[k].section;
+    }
+    d->nsec = old_nsec;
+    return r;
+}
+
+ASHSDEF ashs_result ashs_set_arg(ashs_scene *sc, const char *assignment)
+{
+    char key[128];
+    const char *eq;
+    size_t n;
+    if (!sc) return ASHS_ERR_NULL;
+    ashs__clear_error(&sc->error);
+    if (!assignment) return ashs__fail(&sc->error, ASHS_ERR_NULL, "--set", 0, 0, "assignment is NULL");
+    eq = strchr(assignment, '=');
+    if (!eq || eq == assignment) return ashs__fail(&sc->error, ASHS_ERR_SYNTAX, "--set", 0, 0, "%.100s: expected section.key=value", assignment);
+    n = (size_t)(eq - assignment);
+    if (n >= sizeof key) return ashs__fail(&sc->error, ASHS_ERR_SYNTAX, "--set", 0, 0, "%.60s...: the key is too long", assignment);
+    memcpy(key, assignment, n);
+    key[n] = '\0';
+    while (n > 0 && ashs__is_space(key[n - 1])) key[--n] = '\0';
+    for (eq++; ashs__is_space(*eq); eq++) {}
+    return ashs_set(sc, key, eq);
+}
+
+/* >>build ------------------------------------------------------------------------------ */
+
+/* What a path callback needs: the path and where its point or body started. */
+struct ashs__mover {
+    const ashs_path *path;
+    double start[3];
+    double q0[4];
+};
+
+/* The offset of a path at time t from its start, and the time it has moved for. */
+static double ashs__path_offset(const ashs_path *p, double t, double off[3])
+{
+    double tau = t - p->start, e1[3], e2[3], w, c, s;
+    int k;
+    if (tau < 0) tau = 0;
+    if (p->stop > 0 && tau > p->stop - p->start) tau = p->stop - p->start;
+    off[0] = off[1] = off[2] = 0;
+    if (p->type == ASHS_PATH_LINE)
+        for (k = 0; k < 3; k++) off[k] = p->velocity[k] * tau;
+    else if (p->type == ASHS_PATH_CIRCLE) {
+        /* the start lies on the circle: its centre is radius away along -e1 */
+        ashs__plane_basis(p->normal, e1, e2);
+        w = 2 * ASHS__PI * p->frequency * tau;
+        c = cos(w) - 1;
+        s = sin(w);
+        for (k = 0; k < 3; k++) off[k] = p->radius * (c * e1[k] + s * e2[k]);
+    }
+    return tau;
+}
+
+static void ashs__clamp_path(void *user, double t, double pos[3])
+{
+    const ashs__mover *m = (const ashs__mover *)user;
+    double off[3];
+    int k;
+    ashs__path_offset(m->path, t, off);
+    for (k = 0; k < 3; k++) pos[k] = m->start[k] + off[k];
+}
+
+static void ashs__body_path(void *user, double t, double pos[3], double quat[4])
+{
+    const ashs__mover *m = (const ashs__mover *)user;
+    double off[3], spin[4], tau = ashs__path_offset(m->path, t, off);
+    int k;
+    for (k = 0; k < 3; k++) pos[k] = m->start[k] + off[k];
+    ashs__quat_axis_angle(m->path->spin_axis, m->path->spin * tau, spin);
+    ashs__quat_mul(spin, m->q0, quat);
+}
+
+ASHSDEF void ashs_rest_position(const ashs_scene *sc, int i, int j, double pos[3])
+{
+    const ash_desc *d = &sc->desc;
+    double u = i * d->size_x / (d->nx - 1), v = j * d->size_y / (d->ny - 1);
+    int k;
+    for (k = 0; k < 3; k++) pos[k] = d->origin[k] + u * d->axis_u[k] + v * d->axis_v[k];
+}
+
+static ashs_result ashs__build_fail(ashs_world *w, const char *what, const char *detail)
+{
+    snprintf(w->error, sizeof w->error, "%s: %s", what, detail);
+    return ASHS_ERR_BUILD;
+}
+
+static ashs__mover *ashs__new_mover(ashs_world *w, const ashs_path *p)
+{
+    ashs__mover *m;
+    if (w->mover_count >= w->mover_cap) return NULL; /* counted before: pointers must not move */
+    m = &w->movers[w->mover_count++];
+    memset(m, 0, sizeof *m);
+    m->path = p;
+    m->q0[0] = 1;
+    return m;
+}
+
+static int ashs__resolve(int x, int n) { return x == ASHS_LAST ? n - 1 : x; }
+
+static ashs_result ashs__build_clamps(ashs_world *w)
+{
+    const ashs_scene *sc = w->scene;
+    int c, i, j;
+    for (c = 0; c < sc->clamp_count; c++) {
+        const ashs_clamp *cl = &sc->clamps[c];
+        if (!cl->enabled) continue;
+        for (j = ashs__resolve(cl->j[0], sc->desc.ny); j <= ashs__resolve(cl->j[1], sc->desc.ny); j++)
+            for (i = ashs__resolve(cl->i[0], sc->desc.nx); i <= ashs__resolve(cl->i[1], sc->desc.nx); i++) {
+                ashs__mover *m = NULL;
+                ash_result r;
+                if (cl->path.type != ASHS_PATH_NONE) {
+                    m = ashs__new_mover(w, &cl->path);
+                    if (!m) return ashs__build_fail(w, "ashs_build", "mover count mismatch");
+                    ashs_rest_position(sc, i, j, m->start);
+                }
+                r = ash_clamp(w->sheet, i, j, m ? ashs__clamp_path : NULL, m);
+                if (r != ASH_OK) return ashs__build_fail(w, "ash_clamp", ash_last_error(w->sheet));
+            }
+    }
+    return ASHS_OK;
+}
+
+static ash_shape ashs__shape(ash_shape_type type, double x, double y, double z)
+{
+    ash_shape s;
+    memset(&s, 0, sizeof s);
+    s.type = type;
+    s.center[0] = x; s.center[1] = y; s.center[2] = z;
+    return s;
+}
+
+/* A box turned by angle a about the body's z axis (columns of rotation: the shape's axes). */
+static ash_shape ashs__zbox(double r, double a, double z, double hx, double hy, double hz)
+{
+    double c = cos(a), s = sin(a);
+    ash_shape b = ashs__shape(ASH_SHAPE_BOX, r * c, r * s, z);
+    b.half_extents[0] = hx; b.half_extents[1] = hy; b.half_extents[2] = hz;
+    b.rotation[0] = c; b.rotation[1] = -s; b.rotation[3] = s; b.rotation[4] = c; b.rotation[8] = 1;
+    return b;
+}
+
+/* The paper's cup: a ring of slabs whose outer faces touch, a base disc, and a handle of
+   square cross-section from three boxes (two arms and an upright). Returns the count. */
+static int ashs__cup_shapes(const ashs_object *o, ash_shape *out)
+{
+    int k, n = 0;
+    double R = o->radius, w = o->wall, H = o->height, hs = 0.5 * o->handle_size, a = o->handle_angle * ASHS__PI / 180;
+    for (k = 0; k < o->slabs; k++)
+        out[n++] = ashs__zbox(R - 0.5 * w, 2 * ASHS__PI * k / o->slabs, 0.5 * H, 0.5 * w, R * tan(ASHS__PI / o->slabs), 0.5 * H);
+    out[n] = ashs__shape(ASH_SHAPE_CYLINDER, 0, 0, 0.5 * o->base);
+    out[n].radius = R - 0.5 * w;
+    out[n++].half_height = 0.5 * o->base;
+    if (o->handle) {
+        double r0 = R - 0.5 * w, r1 = R + o->handle_reach, zc = 0.5 * H, dz = 0.5 * o->handle_height;
+        out[n++] = ashs__zbox(0.5 * (r0 + r1), a, zc - dz, 0.5 * (r1 - r0), hs, hs);
+        out[n++] = ashs__zbox(0.5 * (r0 + r1), a, zc + dz, 0.5 * (r1 - r0), hs, hs);
+        out[n++] = ashs__zbox(r1 - hs, a, zc, hs, hs, dz + hs);
+    }
+    return n;
+}
+
+static int ashs__shape_count(const ashs_object *o)
+{
+    if (o->type == ASHS_CUP) return o->slabs + 1 + 3 * o->handle;
+    if (o->type == ASHS_POLES) return o->list_count / 2;
+    if (o->type == ASHS_OBJ) return o->part_count;
+    return 1;
+}
+
+static void ashs__hull_shape(const ashs_part *p, ash_shape *s)
+{
+    *s = ashs__shape(ASH_SHAPE_HULL, 0, 0, 0);
+    s->points = p->points;
+    s->point_count = p->point_count;
+    s->faces = p->faces;
+    s->face_count = p->face_count;
+}
+
+/* The shapes of an obstacle in its body frame. */
+static int ashs__object_shapes(const ashs_object *o, ash_shape *out)
+{
+    int k;
+    switch (o->type) {
+    case ASHS_BOX: out[0] = ashs__shape(ASH_SHAPE_BOX, 0, 0, 0); memcpy(out[0].half_extents, o->half_extents, sizeof o->half_extents); return 1;
+    case ASHS_SPHERE: out[0] = ashs__shape(ASH_SHAPE_SPHERE, 0, 0, 0); out[0].radius = o->radius; return 1;
+    case ASHS_CAPSULE:
+    case ASHS_CYLINDER:
+        out[0] = ashs__shape(o->type == ASHS_CAPSULE ? ASH_SHAPE_CAPSULE : ASH_SHAPE_CYLINDER, 0, 0, 0);
+        out[0].radius = o->radius;
+        out[0].half_height = o->half_height;
+        return 1;
+    case ASHS_PLANE: out[0] = ashs__shape(ASH_SHAPE_PLANE, 0, 0, 0); return 1;
+    case ASHS_HULL: ashs__hull_shape(&o->parts[0], &out[0]); return 1;
+    case ASHS_OBJ: for (k = 0; k < o->part_count; k++) ashs__hull_shape(&o->parts[k], &out[k]); return o->part_count;
+    case ASHS_CUP: return ashs__cup_shapes(o, out);
+    case ASHS_POLES:
+        for (k = 0; k < o->list_count / 2; k++) {
+            out[k] = ashs__shape(ASH_SHAPE_CYLINDER, o->list[2 * k], o->list[2 * k + 1], 0.5 * (o->z0 + o->z1));
+            out[k].radius = o->radius;
+            out[k].half_height = 0.5 * (o->z1 - o->z0);
+        }
+        return o->list_count / 2;
+    default: return 0;
+    }
+}
+
+static void ashs__body_motion(ashs_world *w, const ashs_object *o, ash_body_desc *b)
+{
+    int k;
+    if (o->motion == ASHS_KINEMATIC) {
+        ashs__mover *m = ashs__new_mover(w, &o->path);
+        if (!m) return;
+        memcpy(m->start, o->position, sizeof m->start);
+        memcpy(m->q0, o->quat, sizeof m->q0);
+        b->path = ashs__body_path;
+        b->path_user = m;
+    } else if (o->motion == ASHS_DYNAMIC) {
+        b->dynamic = 1;
+        b->mass = o->mass;
+        b->use_gravity = o->use_gravity;
+        for (k = 0; k < 3; k++) {
+            b->inertia[k] = o->inertia[k];
+            b->velocity[k] = o->velocity[k];
+            b->angular_velocity[k] = o->angular_velocity[k] * ASHS__PI / 180;
+        }
+    }
+}
+
+static ashs_result ashs__build_object(ashs_world *w, int index)
+{
+    const ashs_object *o = &w->scene->objects[index];
+    int n = ashs__shape_count(o), id = -1;
+    ash_shape *shapes = (ash_shape *)ASHS_MALLOC(sizeof(ash_shape) * (size_t)(n > 0 ? n : 1));
+    ash_body_desc b = ash_body_desc_default();
+    ash_result r;
+    if (!shapes) return ASHS_ERR_NOMEM;
+    b.shape_count = ashs__object_shapes(o, shapes);
+    b.shapes = shapes;
+    memcpy(b.position, o->position, sizeof b.position);
+    memcpy(b.orientation, o->quat, sizeof b.orientation);
+    b.friction_static = o->friction_static;
+    b.friction_kinetic = o->friction_kinetic;
+    b.restitution = o->restitution;
+    ashs__body_motion(w, o, &b);
+    r = ash_add_body(w->sheet, &b, &id);
+    ASHS_FREE(shapes);
+    if (r != ASH_OK) {
+        char what[64];
+        snprintf(what, sizeof what, "ash_add_body ([%s] at line %d)", ashs_object_type_name(o->type), o->line);
+        return ashs__build_fail(w, what, ash_last_error(w->sheet));
+    }
+    w->body_of_object[index] = id;
+    w->body_count++;
+    return ASHS_OK;
+}
+
+/* Path callbacks keep pointers into the mover array, so it is sized once, up front. */
+static int ashs__count_movers(const ashs_scene *sc)
+{
+    int k, n = 0;
+    for (k = 0; k < sc->clamp_count; k++) {
+        const ashs_clamp *c = &sc->clamps[k];
+        if (!c->enabled || c->path.type == ASHS_PATH_NONE) continue;
+        n += (ashs__resolve(c->i[1], sc->desc.nx) - ashs__resolve(c->i[0], sc->desc.nx) + 1) *
+             (ashs__resolve(c->j[1], sc->desc.ny) - ashs__resolve(c->j[0], sc->desc.ny) + 1);
+    }
+    for (k = 0; k < sc->object_count; k++) n += sc->objects[k].enabled && sc->objects[k].motion == ASHS_KINEMATIC;
+    return n;
+}
+
+static ashs_result ashs__build_parts(ashs_world *w)
+{
+    const ashs_scene *sc = w->scene;
+    ashs_result r = ASHS_OK;
+    int k;
+    for (k = 0; k < sc->refine_count && r == ASHS_OK; k++) {
+        const ashs_refine *f = &sc->refines[k];
+        if (f->enabled && ash_refine_region(w->sheet, f->u0, f->v0, f->u1, f->v1, f->level) != ASH_OK)
+            r = ashs__build_fail(w, "ash_refine_region", ash_last_error(w->sheet));
+    }
+    if (r == ASHS_OK) r = ashs__build_clamps(w);
+    for (k = 0; k < sc->object_count && r == ASHS_OK; k++)
+        if (sc->objects[k].enabled) r = ashs__build_object(w, k);
+    if (r == ASHS_OK && sc->cfg.feature_refinement > 0 &&
+        ash_set_feature_refinement(w->sheet, sc->cfg.feature_refinement) != ASH_OK)
+        r = ashs__build_fail(w, "ash_set_feature_refinement", ash_last_error(w->sheet));
+    return r;
+}
+
+ASHSDEF ashs_result ashs_build(const ashs_scene *sc, const ashs_build_opts *opts, ashs_world *w)
+{
+    ash_desc d;
+    ash_result ar;
+    ashs_result r;
+    int k;
+    if (!w) return ASHS_ERR_NULL;
+    memset(w, 0, sizeof *w);
+    if (!sc) return ashs__build_fail(w, "ashs_build", "scene is NULL") == ASHS_ERR_BUILD ? ASHS_ERR_NULL : ASHS_ERR_NULL;
+    w->scene = sc;
+    d = sc->desc;
+    if (opts) { d.clock = opts->clock; d.clock_user = opts->clock_user; d.log = opts->log; d.log_user = opts->log_user; }
+    w->mover_cap = ashs__count_movers(sc);
+    w->movers = (ashs__mover *)ASHS_MALLOC(sizeof(ashs__mover) * (size_t)(w->mover_cap + 1));
+    w->body_of_object = (int *)ASHS_MALLOC(sizeof(int) * (size_t)(sc->object_count + 1));
+    if (!w->movers || !w->body_of_object) { ashs_world_free(w); return ASHS_ERR_NOMEM; }
+    for (k = 0; k < sc->object_count; k++) w->body_of_object[k] = -1;
+    ar = ash_create(&d, &w->sheet);
+    if (ar != ASH_OK) {
+        ashs__build_fail(w, "ash_create", ash_result_string(ar));
+        ashs_world_free(w);
+        snprintf(w->error, sizeof w->error, "ash_create: %s", ash_result_string(ar));
+        return ar == ASH_ERR_NOMEM ? ASHS_ERR_NOMEM : ASHS_ERR_BUILD;
+    }
+    r = ashs__build_parts(w);
+    if (r != ASHS_OK) {
+        char keep[sizeof w->error];
+        memcpy(keep, w->error, sizeof keep);
+        ashs_world_free(w);
+        memcpy(w->error, keep, sizeof keep);
+    }
+    return r;
+}
+
+ASHSDEF void ashs_world_free(ashs_world *w)
+{
+    if (!w) return;
+    ash_destroy(w->sheet);
+    ASHS_FREE(w->movers);
+    ASHS_FREE(w->body_of_object);
+    memset(w, 0, sizeof *w);
+}
+
+#endif /* ASHS__IMPLEMENTED */
+#endif /* ASHS_IMPLEMENTATION */
+
+/*
+   MIT License
+
+   Copyright (c) 2026 the adaptive_sheet authors
+
+   Permission is hereby granted, free of charge, to any person obtaining a copy of this software
+   and associated documentation files (the "Software"), to deal in the Software without
+   restriction, including without limitation the rights to use, copy, modify, merge, publish,
+   distribute, sublicense, and/or sell copies of the Software, and to permit persons to whom the
+   Software is furnished to do so, subject to the following conditions:
+
+   The above copyright notice and this permission notice shall be included in all copies or
+   substantial portions of the Software.
+
+   THE SOFTWARE IS PROVIDED "AS IS", WITHOUT WARRANTY OF ANY KIND, EXPRESS OR IMPLIED, INCLUDING
+   BUT NOT LIMITED TO THE WARRANTIES OF MERCHANTABILITY, FITNESS FOR A PARTICULAR PURPOSE AND
+   NONINFRINGEMENT. IN NO EVENT SHALL THE AUTHORS OR COPYRIGHT HOLDERS BE LIABLE FOR ANY CLAIM,
+   DAMAGES OR OTHER LIABILITY, WHETHER IN AN ACTION OF CONTRACT, TORT OR OTHERWISE, ARISING FROM,
+   OUT OF OR IN CONNECTION WITH THE SOFTWARE OR THE USE OR OTHER DEALINGS IN THE SOFTWARE.
+*/

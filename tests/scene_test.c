@@ -1,0 +1,584 @@
+/* Tests of the scene files (tools/ash_scene.h) and the runner library (tools/ash_scene_run.h):
+   the example scenes parse and run, malformed files are refused with the right message at the
+   right line, overrides change the run, and only what a scene uses is built.
+   Run from the repository root (or give it as the first argument); ends with "N passed, N
+   failed". Build: make build/scene_test (tools/tools.mk). */
+#define _POSIX_C_SOURCE 200809L
+#define ADAPTIVE_SHEET_IMPLEMENTATION
+#include "adaptive_sheet.h"
+#define ASH_RENDER_IMPLEMENTATION
+#include "render/ash_render.h"
+#define ASHS_IMPLEMENTATION
+#include "tools/ash_scene.h"
+#define ASHS_RUN_IMPLEMENTATION
+#include "tools/ash_scene_run.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct tester {
+    const char *root;
+    char tmp[ASHS_MAX_PATH];
+    int passed, failed, current_failed;
+} tester;
+
+#define CHECK(t, c) do { if (!(c)) { check_failed(t, __LINE__, #c); return; } } while (0)
+#define CHECK_MSG(t, c, ...) do { if (!(c)) { char m_[1400]; snprintf(m_, sizeof m_, __VA_ARGS__); check_failed(t, __LINE__, m_); return; } } while (0)
+
+static void check_failed(tester *t, int line, const char *what)
+{
+    printf("    FAIL (scene_test.c:%d) %s\n", line, what);
+    t->current_failed = 1;
+}
+
+static void run_test(tester *t, const char *name, void (*fn)(tester *))
+{
+    t->current_failed = 0;
+    fn(t);
+    printf("%s %s\n", t->current_failed ? "FAIL" : "ok  ", name);
+    if (t->current_failed) t->failed++;
+    else t->passed++;
+    fflush(stdout);
+}
+
+static void example_path(const tester *t, const char *name, char *out, size_t cap)
+{
+    snprintf(out, cap, "%s/examples/%s", t->root, name);
+}
+
+static ashs_scene *load_example(tester *t, const char *name)
+{
+    char path[ASHS_MAX_PATH];
+    ashs_scene *sc = NULL;
+    ashs_error err;
+    example_path(t, name, path, sizeof path);
+    if (ashs_load(path, &sc, &err) != ASHS_OK) {
+        printf("    %s\n", err.text);
+        t->current_failed = 1;
+        return NULL;
+    }
+    return sc;
+}
+
+/* Steps a built world n times; 0 on a failed step. */
+static int step_n(ashs_world *w, int n)
+{
+    int k;
+    for (k = 0; k < n; k++)
+        if (ash_step(w->sheet) != ASH_OK) { printf("    step %d: %s\n", k + 1, ash_last_error(w->sheet)); return 0; }
+    return 1;
+}
+
+/* ---- the example scenes ---- */
+
+static void examples_parse_and_run(tester *t)
+{
+    static const char *const files[] = {"fig5_hanging.ini", "fig6_cup.ini", "fig7_poles.ini", "peer_hang.ini", "peer_poles.ini"};
+    int k;
+    for (k = 0; k < 5; k++) {
+        ashs_scene *sc = load_example(t, files[k]);
+        ashs_world w;
+        CHECK_MSG(t, sc != NULL, "%s does not load", files[k]);
+        CHECK_MSG(t, ashs_build(sc, NULL, &w) == ASHS_OK, "%s: %s", files[k], w.error);
+        CHECK_MSG(t, step_n(&w, 3), "%s does not step", files[k]);
+        CHECK(t, ash_get_stats(w.sheet).active_points >= sc->desc.nx * sc->desc.ny);
+        ashs_world_free(&w);
+        ashs_free(sc);
+    }
+}
+
+static void peer_scenes_have_the_peers_parameters(tester *t)
+{
+    ashs_scene *h = load_example(t, "peer_hang.ini"), *p = load_example(t, "peer_poles.ini");
+    const ashs_object *o;
+    CHECK(t, h && p);
+    CHECK(t, h->desc.nx == 10 && h->desc.ny == 10 && h->desc.size_x == 1 && h->desc.size_y == 1);
+    CHECK(t, h->desc.mass == 1 && h->desc.stiffness == 1000 && h->desc.damping == 0.1 && h->desc.gravity[2] == -9.81);
+    CHECK(t, h->desc.origin[0] == 0 && h->desc.origin[1] == -0.5 && h->desc.origin[2] == 0);
+    CHECK(t, fabs(h->run.steps * h->desc.time_step - 2.0) < 1e-12 && fabs(p->run.steps * p->desc.time_step - 2.0) < 1e-12);
+    CHECK(t, h->clamp_count == 1 && h->clamps[0].i[0] == 0 && h->clamps[0].i[1] == 0 && h->clamps[0].j[0] == 0 && h->clamps[0].j[1] == ASHS_LAST);
+    CHECK(t, h->object_count == 0 && p->clamp_count == 0);
+    CHECK(t, p->desc.origin[2] == 1.5 && p->desc.thickness == 0.01 && p->desc.mass == 1 && p->desc.stiffness == 1000);
+    CHECK(t, p->object_count == 1 && p->objects[0].type == ASHS_POLES);
+    o = &p->objects[0];
+    CHECK(t, o->list_count == 8 && o->radius == 0.02 && o->z0 == 0 && o->z1 == 1);
+    CHECK(t, o->list[0] == 0.25 && o->list[1] == -0.25 && o->list[2] == 0.75 && o->list[3] == -0.25);
+    CHECK(t, o->list[4] == 0.25 && o->list[5] == 0.25 && o->list[6] == 0.75 && o->list[7] == 0.25);
+    ashs_free(h);
+    ashs_free(p);
+}
+
+static void paper_scenes_have_the_papers_settings(tester *t)
+{
+    ashs_scene *c = load_example(t, "fig6_cup.ini"), *p = load_example(t, "fig7_poles.ini");
+    CHECK(t, c && p);
+    CHECK(t, c->desc.nx == 10 && c->desc.ny == 10 && p->desc.nx == 10 && p->desc.ny == 10);
+    CHECK(t, c->desc.max_level == 3 && p->desc.max_level == 3); /* (10 - 1) 2^3 + 1 = 73 */
+    CHECK(t, c->desc.split_angle == 25 && c->desc.split_angle_step == 15);
+    CHECK(t, p->desc.split_angle == 25 && p->desc.split_angle_step == 15);
+    CHECK(t, c->run.steps == 100 && p->run.steps == 170);
+    CHECK(t, c->desc.rule == ASH_RULE_PAPER && p->desc.rule == ASH_RULE_PAPER);
+    ashs_free(c);
+    ashs_free(p);
+}
+
+/* ---- malformed files ---- */
+
+#define VALID_HEAD "[sheet]\nnx = 10\n[run]\nsteps = 3\n"
+
+typedef struct bad_case {
+    const char *what, *text;
+    size_t size;               /* 0: strlen(text) */
+    ashs_result code;
+    int line, column;          /* column -1: not checked */
+    const char *needle, *needle2;
+} bad_case;
+
+static void check_bad(tester *t, const bad_case *b)
+{
+    ashs_scene *sc = NULL;
+    ashs_error err;
+    ashs_result r = ashs_load_memory(b->text, b->size ? b->size : strlen(b->text), "bad.ini", NULL, &sc, &err);
+    if (r == ASHS_OK) ashs_free(sc);
+    CHECK_MSG(t, r == b->code, "%s: code %s, expected %s (%s)", b->what, ashs_result_string(r), ashs_result_string(b->code), err.text);
+    CHECK_MSG(t, sc == NULL, "%s: a scene was returned", b->what);
+    CHECK_MSG(t, err.line == b->line, "%s: line %d, expected %d (%s)", b->what, err.line, b->line, err.text);
+    CHECK_MSG(t, b->column < 0 || err.column == b->column, "%s: column %d, expected %d (%s)", b->what, err.column, b->column, err.text);
+    CHECK_MSG(t, strstr(err.text, b->needle) != NULL, "%s: '%s' not in '%s'", b->what, b->needle, err.text);
+    CHECK_MSG(t, !b->needle2 || strstr(err.text, b->needle2) != NULL, "%s: '%s' not in '%s'", b->what, b->needle2, err.text);
+    CHECK_MSG(t, strncmp(err.text, "bad.ini", 7) == 0, "%s: the message does not start with the file name: %s", b->what, err.text);
+}
+
+static const bad_case syntax_cases[] = {
+    {"truncated section header", VALID_HEAD "[sph", 0, ASHS_ERR_SYNTAX, 5, 5, "expected ']'", "truncated"},
+    {"truncated key", VALID_HEAD "[sphere]\nradi", 0, ASHS_ERR_SYNTAX, 6, 1, "expected 'key = value'", "truncated"},
+    {"truncated value", VALID_HEAD "[sphere]\nradius = 0.1\nposition = 0 0", 0, ASHS_ERR_TYPE, 7, 12, "expected 3 numbers", "truncated"},
+    {"key outside a section", "nx = 10\n[sheet]\n[run]\nsteps = 1\n", 0, ASHS_ERR_SYNTAX, 1, 1, "outside any section", NULL},
+    {"junk after a section", VALID_HEAD "[box] x\n", 0, ASHS_ERR_SYNTAX, 5, 7, "end of the line after ']'", NULL},
+    {"empty section name", VALID_HEAD "[]\n", 0, ASHS_ERR_SYNTAX, 5, 2, "section name", NULL},
+    {"indented key continues another", "[sheet]\nnx = 10\n  ny = 10\n[run]\nsteps = 1\n", 0, ASHS_ERR_SYNTAX, 3, 3, "continues 'nx'", NULL},
+    {"NUL byte", "[sheet]\nnx = 1\0000\n[run]\nsteps = 1\n", 27, ASHS_ERR_LIMIT, 2, 7, "NUL byte", NULL},
+    {"duplicate key", "[sheet]\nnx = 10\nmass = 1\nnx = 12\n[run]\nsteps = 1\n", 0, ASHS_ERR_DUPLICATE, 4, 1, "given twice", "first at line 2"},
+    {"duplicate section", VALID_HEAD "[sheet]\nny = 3\n", 0, ASHS_ERR_DUPLICATE, 5, 2, "[sheet] appears again", "first at line 1"},
+    {"missing [run]", "[sheet]\nnx = 10\n", 0, ASHS_ERR_MISSING, 0, 0, "no [run] section", NULL},
+    {"missing [sheet]", "[run]\nsteps = 10\n", 0, ASHS_ERR_MISSING, 0, 0, "no [sheet] section", NULL},
+    {"missing required key", "[sheet]\n[run]\nframe_every = 2\n", 0, ASHS_ERR_MISSING, 2, 2, "needs the key 'steps'", NULL},
+    {"box without size", VALID_HEAD "[box]\nposition = 0 0 1\n", 0, ASHS_ERR_MISSING, 5, 2, "needs the key 'half_extents'", NULL},
+    {"empty file", "", 0, ASHS_ERR_MISSING, 0, 0, "no [sheet] section", NULL},
+};
+
+static const bad_case value_cases[] = {
+    {"integer as words", "[sheet]\nnx = ten\n[run]\nsteps = 1\n", 0, ASHS_ERR_TYPE, 2, 6, "expected an integer", NULL},
+    {"integer with a fraction", "[sheet]\nnx = 10.5\n[run]\nsteps = 1\n", 0, ASHS_ERR_TYPE, 2, 6, "expected an integer", NULL},
+    {"two numbers for one", "[sheet]\nmass = 1 2\n[run]\nsteps = 1\n", 0, ASHS_ERR_TYPE, 2, 10, "expected 1 number", NULL},
+    {"boolean", VALID_HEAD "[adaptivity]\nadaptive = maybe\n", 0, ASHS_ERR_TYPE, 6, 12, "true or false", NULL},
+    {"enum near miss", VALID_HEAD "[solver]\nintegrator = explict\n", 0, ASHS_ERR_TYPE, 6, 14, "did you mean 'explicit'", NULL},
+    {"vector too short", "[sheet]\norigin = 0 0\n[run]\nsteps = 1\n", 0, ASHS_ERR_TYPE, 2, 10, "expected 3 numbers", NULL},
+    {"unknown key", "[sheet]\nstifness = 3\n[run]\nsteps = 1\n", 0, ASHS_ERR_UNKNOWN, 2, 1, "did you mean 'stiffness'", NULL},
+    {"unknown section", VALID_HEAD "[sphear]\nradius = 1\n", 0, ASHS_ERR_UNKNOWN, 5, 2, "did you mean [sphere]", NULL},
+    {"unknown output", "[sheet]\n[run]\nsteps = 1\noutputs = csv shadd\n", 0, ASHS_ERR_TYPE, 4, 15, "did you mean 'shaded'", NULL},
+    {"negative mass", "[sheet]\nmass = -1\n[run]\nsteps = 1\n", 0, ASHS_ERR_RANGE, 2, 8, "must be > 0 kg", NULL},
+    {"nx too small", "[sheet]\nnx = 1\n[run]\nsteps = 1\n", 0, ASHS_ERR_RANGE, 2, 6, "in 2..4096", NULL},
+    {"max_level too deep", VALID_HEAD "[adaptivity]\nmax_level = 11\n", 0, ASHS_ERR_RANGE, 6, 13, "in 0..10", NULL},
+    {"negative steps", "[sheet]\n[run]\nsteps = -5\n", 0, ASHS_ERR_RANGE, 3, 9, "in 0..", NULL},
+    {"nan literal", "[sheet]\nmass = nan\n[run]\nsteps = 1\n", 0, ASHS_ERR_NOT_FINITE, 2, 8, "NaN and infinity are refused", NULL},
+    {"inf in a vector", "[sheet]\ngravity = 0 0 -inf\n[run]\nsteps = 1\n", 0, ASHS_ERR_NOT_FINITE, 2, 15, "'-inf'", NULL},
+    {"infinity spelled out", "[sheet]\ndamping = Infinity\n[run]\nsteps = 1\n", 0, ASHS_ERR_NOT_FINITE, 2, 11, "refused", NULL},
+    {"overflow", "[sheet]\nstiffness = 1e999\n[run]\nsteps = 1\n", 0, ASHS_ERR_NOT_FINITE, 2, 13, "too large", NULL},
+    {"hex float", "[sheet]\nmass = 0x1p3\n[run]\nsteps = 1\n", 0, ASHS_ERR_TYPE, 2, 8, "expected a number", NULL},
+    {"division by zero", VALID_HEAD "[solver]\ntime_step = 1/0\n", 0, ASHS_ERR_RANGE, 6, 13, "divides by zero", NULL},
+    {"refine deeper than max_level", VALID_HEAD "[refine]\nu0 = 0\nv0 = 0\nu1 = 1\nv1 = 0.5\nlevel = 4\n", 0, ASHS_ERR_RANGE, 10, 9,
+     "max_level (3)", NULL},
+    {"refine rectangle upside down", VALID_HEAD "[refine]\nu0 = 0.5\nv0 = 0\nu1 = 0.2\nv1 = 0.5\nlevel = 1\n", 0, ASHS_ERR_RANGE, 8, 6,
+     "must be >= u0", NULL},
+    {"clamp outside the sheet", VALID_HEAD "[clamp]\ni = 12\nj = 0\n", 0, ASHS_ERR_RANGE, 6, 5, "outside 0..9", NULL},
+    {"clamp range empty", VALID_HEAD "[clamp]\ni = 5..2\nj = 0\n", 0, ASHS_ERR_RANGE, 6, 5, "is empty", NULL},
+    {"circle without radius", VALID_HEAD "[clamp]\ni = 0\nj = 0\npath = circle\n", 0, ASHS_ERR_MISSING, 8, 8, "path_radius", NULL},
+    {"unstable explicit step", VALID_HEAD "[solver]\nsubsteps = 1\n", 0, ASHS_ERR_RANGE, 6, 12, "stability bound", NULL},
+    {"no damping, explicit", "[sheet]\ndamping = 0\n[run]\nsteps = 1\n", 0, ASHS_ERR_RANGE, 2, 11, "without damping", NULL},
+    {"implicit without CHOLMOD", VALID_HEAD "[solver]\nintegrator = implicit\n", 0, ASHS_ERR_RANGE, 6, 14, "ASH_USE_CHOLMOD", NULL},
+    {"parallel axes", "[sheet]\naxis_u = 1 0 0\naxis_v = 2 0 0\n[run]\nsteps = 1\n", 0, ASHS_ERR_RANGE, 3, 10, "parallel", NULL},
+    {"camera at its target", VALID_HEAD "[camera]\neye = 1 1 1\ntarget = 1 1 1\n", 0, ASHS_ERR_RANGE, 7, 10, "must differ from eye", NULL},
+    {"coplanar hull", VALID_HEAD "[hull]\npoints = 0 0 0  1 0 0  0 1 0  1 1 0\n", 0, ASHS_ERR_RANGE, 6, 10, "coplanar", NULL},
+    {"hull points not triples", VALID_HEAD "[hull]\npoints = 0 0 0  1 0 0  0 1\n", 0, ASHS_ERR_TYPE, 6, 10, "triples", NULL},
+    {"dynamic without mass", VALID_HEAD "[sphere]\nradius = 0.1\nmotion = dynamic\n", 0, ASHS_ERR_MISSING, 7, 10, "needs mass", NULL},
+    {"kinematic without path", VALID_HEAD "[box]\nhalf_extents = 1 1 1\nmotion = kinematic\n", 0, ASHS_ERR_MISSING, 7, 10, "needs a path", NULL},
+    {"obj from memory", VALID_HEAD "[obj]\nfile = x.obj\n", 0, ASHS_ERR_IO, 6, 8, "no [obj] files", NULL},
+    {"samples", VALID_HEAD "[render]\nsamples = 3\n", 0, ASHS_ERR_RANGE, 6, 11, "0, 1, 2, 4 or 8", NULL},
+};
+
+static void malformed_syntax(tester *t)
+{
+    size_t k;
+    for (k = 0; k < sizeof syntax_cases / sizeof syntax_cases[0]; k++) check_bad(t, &syntax_cases[k]);
+}
+
+static void malformed_values(tester *t)
+{
+    size_t k;
+    for (k = 0; k < sizeof value_cases / sizeof value_cases[0]; k++) check_bad(t, &value_cases[k]);
+}
+
+/* A 300-character line is refused by its number, before inih could cut it. */
+static void long_line(tester *t)
+{
+    char buf[600];
+    bad_case b;
+    snprintf(buf, sizeof buf, "[sheet]\nnx = 10\n; %0298d\n[run]\nsteps = 1\n", 0);
+    b.what = "long line"; b.text = buf; b.size = 0; b.code = ASHS_ERR_LIMIT; b.line = 3; b.column = 197;
+    b.needle = "300 characters"; b.needle2 = "continue a long list";
+    check_bad(t, &b);
+}
+
+/* A list may go on over indented lines; the limit is per line, not per list. */
+static void continuation_lines(tester *t)
+{
+    const char *text = VALID_HEAD "[hull]\npoints = 0 0 0   1 0 0\n  0 1 0   0 0 1\n    1 1 1\n";
+    ashs_scene *sc;
+    ashs_error err;
+    CHECK_MSG(t, ashs_load_memory(text, strlen(text), "cont.ini", NULL, &sc, &err) == ASHS_OK, "%s", err.text);
+    CHECK(t, sc->object_count == 1 && sc->objects[0].list_count == 15);
+    CHECK(t, sc->objects[0].part_count == 1 && sc->objects[0].parts[0].face_count >= 6);
+    ashs_free(sc);
+}
+
+/* Reading a real file: a missing one, and one that ends without a newline. */
+static void file_errors(tester *t)
+{
+    char path[ASHS_MAX_PATH + 32];
+    ashs_scene *sc;
+    ashs_error err;
+    FILE *f;
+    CHECK(t, ashs_load("/nonexistent/x.ini", &sc, &err) == ASHS_ERR_IO && sc == NULL);
+    CHECK(t, strstr(err.text, "/nonexistent/x.ini") != NULL);
+    snprintf(path, sizeof path, "%s/trunc.ini", t->tmp);
+    f = fopen(path, "w");
+    CHECK(t, f != NULL);
+    fputs("[sheet]\nnx = 10\n[run]\nsteps = 2\n[box]\nhalf_extents = 0.1 0.1", f);
+    fclose(f);
+    CHECK(t, ashs_load(path, &sc, &err) == ASHS_ERR_TYPE);
+    CHECK_MSG(t, err.line == 6 && strstr(err.text, "truncated") != NULL && strstr(err.text, "expected 3 numbers"), "%s", err.text);
+    CHECK_MSG(t, strstr(err.text, "trunc.ini:6:16:") != NULL, "%s", err.text);
+}
+
+/* ---- overrides ---- */
+
+static void override_changes_the_run(tester *t)
+{
+    ashs_scene *sc = load_example(t, "peer_hang.ini");
+    ashs_world w;
+    int clamped = 0, k;
+    ash_view v;
+    CHECK(t, sc != NULL);
+    CHECK_MSG(t, ashs_set_arg(sc, "sheet.nx=5") == ASHS_OK, "%s", ashs_last_error(sc));
+    CHECK_MSG(t, ashs_set_arg(sc, "sheet.ny = 5") == ASHS_OK, "%s", ashs_last_error(sc));
+    CHECK(t, sc->desc.nx == 5 && sc->desc.ny == 5 && sc->cfg.nx == 5);
+    CHECK_MSG(t, ashs_build(sc, NULL, &w) == ASHS_OK, "%s", w.error);
+    CHECK(t, step_n(&w, 5));
+    CHECK(t, ash_get_stats(w.sheet).active_points == 25);
+    v = ash_get_view(w.sheet);
+    for (k = 0; k < v.count; k++) { /* the pinned edge (j = all) follows the new ny */
+        double u, vv;
+        ash_view_uv(&v, k, &u, &vv);
+        if (u == 0 && fabs(v.z[v.index[k]]) < 1e-12) clamped++;
+    }
+    CHECK_MSG(t, clamped == 5, "%d points of the pinned edge stayed at z = 0", clamped);
+    ashs_world_free(&w);
+    ashs_free(sc);
+}
+
+static void override_errors_leave_the_scene_alone(tester *t)
+{
+    ashs_scene *sc = load_example(t, "peer_poles.ini");
+    CHECK(t, sc != NULL);
+    CHECK(t, ashs_set(sc, "sheet.stifness", "3") == ASHS_ERR_UNKNOWN);
+    CHECK_MSG(t, strstr(ashs_last_error(sc), "did you mean 'stiffness'") && strstr(ashs_last_error(sc), "--set"), "%s", ashs_last_error(sc));
+    CHECK(t, ashs_set(sc, "sheet.mass", "-2") == ASHS_ERR_RANGE);
+    CHECK_MSG(t, strstr(ashs_last_error(sc), "sheet.mass=-2") && strstr(ashs_last_error(sc), "> 0 kg"), "%s", ashs_last_error(sc));
+    CHECK(t, sc->desc.mass == 1 && sc->object_count == 1);
+    CHECK(t, ashs_set(sc, "sheet.mass", "nan") == ASHS_ERR_NOT_FINITE && sc->desc.mass == 1);
+    CHECK(t, ashs_set(sc, "shet.mass", "1") == ASHS_ERR_UNKNOWN && strstr(ashs_last_error(sc), "did you mean [sheet]"));
+    CHECK(t, ashs_set(sc, "cylinder.2.radius", "0.1") == ASHS_ERR_RANGE);
+    CHECK(t, ashs_set_arg(sc, "sheet.mass") == ASHS_ERR_SYNTAX);
+    CHECK(t, ashs_set(sc, "mass", "1") == ASHS_ERR_SYNTAX);
+    /* what works: an obstacle's value, a unique section the file lacks, a list */
+    CHECK_MSG(t, ashs_set(sc, "poles.radius", "0.03") == ASHS_OK && sc->objects[0].radius == 0.03, "%s", ashs_last_error(sc));
+    CHECK_MSG(t, ashs_set(sc, "poles.1.centres", "0.5 0") == ASHS_OK && sc->objects[0].list_count == 2, "%s", ashs_last_error(sc));
+    CHECK(t, ashs_set(sc, "render.wireframe", "true") == ASHS_OK && sc->render.wireframe == 1);
+    CHECK(t, ashs_set(sc, "scene.name", "renamed") == ASHS_OK && strcmp(sc->name, "renamed") == 0);
+    CHECK(t, ashs_set(sc, "poles.enabled", "false") == ASHS_OK && sc->objects[0].enabled == 0);
+    ashs_free(sc);
+}
+
+/* ---- only what is used is built ---- */
+
+static void no_obstacles_no_collision_tests(tester *t)
+{
+    ashs_scene *h = load_example(t, "peer_hang.ini"), *p = load_example(t, "peer_poles.ini");
+    ashs_world w;
+    int64_t tests = 0;
+    int k;
+    CHECK(t, h && p);
+    CHECK(t, ashs_build(h, NULL, &w) == ASHS_OK);
+    CHECK(t, ash_body_count(w.sheet) == 0);
+    for (k = 0; k < 10; k++) { CHECK(t, ash_step(w.sheet) == ASH_OK); tests += ash_get_stats(w.sheet).collision_tests; }
+    CHECK_MSG(t, tests == 0, "%lld collision tests without obstacles", (long long)tests);
+    CHECK(t, ash_get_stats(w.sheet).solver_analyses == 0 && ash_get_stats(w.sheet).solver_factorizations == 0); /* no CHOLMOD */
+    ashs_world_free(&w);
+    CHECK(t, ashs_build(p, NULL, &w) == ASHS_OK && ash_body_count(w.sheet) == 1);
+    for (k = 0; k < 25; k++) { CHECK(t, ash_step(w.sheet) == ASH_OK); tests += ash_get_stats(w.sheet).collision_tests; }
+    CHECK(t, tests > 0); /* the counter counts once the falling sheet nears the poles */
+    ashs_world_free(&w);
+    ashs_free(h);
+    ashs_free(p);
+}
+
+static int file_exists(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (f) fclose(f);
+    return f != NULL;
+}
+
+/* A run of 3 steps of peer_hang with the given outputs into the temporary directory. */
+static int small_run(tester *t, const char *outputs, ashs_run_report *rep)
+{
+    ashs_scene *sc = load_example(t, "peer_hang.ini");
+    ashs_run_opts o;
+    int ok;
+    if (!sc) return 0;
+    memset(&o, 0, sizeof o);
+    o.out_dir = t->tmp; o.steps = 3; o.steps_set = 1; o.width = 240; o.height = 160;
+    ok = ashs_set(sc, "run.outputs", outputs) == ASHS_OK && ashs_set(sc, "run.frame_every", "2") == ASHS_OK &&
+         ashs_run(sc, &o, rep) == ASHS_OK;
+    if (!ok) printf("    %s %s\n", ashs_last_error(sc), rep->error);
+    ashs_free(sc);
+    return ok;
+}
+
+static void no_rendering_no_renderer(tester *t)
+{
+    ashs_run_report rep;
+    char path[ASHS_MAX_PATH + 64];
+    CHECK(t, small_run(t, "csv", &rep));
+    CHECK_MSG(t, rep.renderers_created == 0, "%d renderers for a CSV-only run", rep.renderers_created);
+    CHECK(t, rep.steps_done == 3 && rep.collision_tests == 0);
+    snprintf(path, sizeof path, "%s/peer_hang_stats.csv", t->tmp);
+    CHECK(t, file_exists(path));
+    CHECK(t, small_run(t, "map obj ply", &rep)); /* maps and meshes need no GL either */
+    CHECK(t, rep.renderers_created == 0 && rep.frames == 3); /* steps 0, 2 and the last */
+    snprintf(path, sizeof path, "%s/peer_hang_map_0002.png", t->tmp);
+    CHECK(t, file_exists(path));
+    snprintf(path, sizeof path, "%s/peer_hang_0003.ply", t->tmp);
+    CHECK(t, file_exists(path));
+    CHECK(t, small_run(t, "shaded", &rep));
+    CHECK(t, rep.renderers_created == 1);
+    snprintf(path, sizeof path, "%s/peer_hang_shaded_0003.png", t->tmp);
+    CHECK(t, file_exists(path));
+}
+
+/* The CSV has a header and one row per step with Table 1's columns. */
+static void stats_csv_rows(tester *t)
+{
+    ashs_run_report rep;
+    char path[ASHS_MAX_PATH + 64], line[1024];
+    int rows = 0;
+    FILE *f;
+    CHECK(t, small_run(t, "csv", &rep));
+    snprintf(path, sizeof path, "%s/peer_hang_stats.csv", t->tmp);
+    f = fopen(path, "r");
+    CHECK(t, f != NULL);
+    if (fgets(line, sizeof line, f)) {
+        CHECK(t, strstr(line, "collision_s,dynamics_s,backup_s,refinement_s,total_s") != NULL);
+        CHECK(t, strstr(line, "max_penetration_m,kinetic_energy_J") != NULL);
+    }
+    while (fgets(line, sizeof line, f)) rows++;
+    fclose(f);
+    CHECK(t, rows == 3);
+}
+
+/* ---- paths, bodies, obstacles ---- */
+
+static void clamp_follows_a_circle(tester *t)
+{
+    const char *text = "[sheet]\nnx = 5\nsize = 0.4\n[solver]\nintegrator = symplectic\n[adaptivity]\nadaptive = false\n"
+                       "[clamp]\ni = 0\nj = 0\npath = circle\npath_radius = 0.1\npath_frequency = 1\n[run]\nsteps = 30\n";
+    ashs_scene *sc;
+    ashs_error err;
+    ashs_world w;
+    double p[3];
+    CHECK_MSG(t, ashs_load_memory(text, strlen(text), "circle.ini", NULL, &sc, &err) == ASHS_OK, "%s", err.text);
+    CHECK(t, ashs_build(sc, NULL, &w) == ASHS_OK);
+    CHECK(t, step_n(&w, 30)); /* t = 0.5 s: half a turn, so 2 r back along -x */
+    CHECK(t, ash_sample(w.sheet, 0, 0, p, NULL) == ASH_OK);
+    CHECK_MSG(t, fabs(p[0] + 0.2) < 1e-9 && fabs(p[1]) < 1e-9 && fabs(p[2]) < 1e-9, "corner at %g %g %g", p[0], p[1], p[2]);
+    ashs_world_free(&w);
+    ashs_free(sc);
+}
+
+static void kinematic_body_moves(tester *t)
+{
+    const char *text = VALID_HEAD "[adaptivity]\nadaptive = false\n[sphere]\nradius = 0.05\nposition = 0.5 0.5 2\n"
+                       "motion = kinematic\npath = line\npath_velocity = 0 0 -1\npath_stop = 0.5\n";
+    ashs_scene *sc;
+    ashs_error err;
+    ashs_world w;
+    double p[3];
+    CHECK_MSG(t, ashs_load_memory(text, strlen(text), "kin.ini", NULL, &sc, &err) == ASHS_OK, "%s", err.text);
+    CHECK(t, ashs_build(sc, NULL, &w) == ASHS_OK && w.body_of_object[0] == 0);
+    CHECK(t, step_n(&w, 60)); /* 1 s, but the path stops at 0.5 s */
+    CHECK(t, ash_get_body(w.sheet, 0, p, NULL, NULL, NULL) == ASH_OK);
+    CHECK_MSG(t, fabs(p[2] - 1.5) < 1e-9 && p[0] == 0.5, "body at %g %g %g", p[0], p[1], p[2]);
+    ashs_world_free(&w);
+    ashs_free(sc);
+}
+
+static void cup_is_slabs_base_and_handle(tester *t)
+{
+    const char *text = VALID_HEAD "[cup]\nradius = 0.1\nheight = 0.2\nslabs = 16\n";
+    ashs_scene *sc;
+    ashs_error err;
+    ashs_world w;
+    CHECK_MSG(t, ashs_load_memory(text, strlen(text), "cup.ini", NULL, &sc, &err) == ASHS_OK, "%s", err.text);
+    CHECK(t, sc->objects[0].wall == 0.01 && sc->objects[0].handle_size > 0); /* derived defaults */
+    CHECK(t, ashs__shape_count(&sc->objects[0]) == 16 + 1 + 3);
+    CHECK(t, ashs_build(sc, NULL, &w) == ASHS_OK);
+    CHECK(t, ash_body_triangles(w.sheet, 0, 16, NULL, 0) >= 19 * 12);
+    ashs_world_free(&w);
+    ashs_free(sc);
+}
+
+static int write_text(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    if (!f) return 0;
+    fputs(text, f);
+    return fclose(f) == 0;
+}
+
+/* Two groups of an OBJ file are two convex parts; their faces are kept for drawing. */
+static void obj_file_of_parts(tester *t)
+{
+    static const char *const obj =
+        "# two tetrahedra\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\no first\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n"
+        "v 2 0 0\nv 3 0 0\nv 2 1 0\nv 2 0 1\ng second\nf -4/1/1 -2/1/1 -3/1/1\nf 5 6 8\nf 6 7 8\nf 5 8 7 6\n";
+    char path[ASHS_MAX_PATH + 32], scene[ASHS_MAX_PATH + 32];
+    ashs_scene *sc;
+    ashs_error err;
+    ashs_world w;
+    snprintf(path, sizeof path, "%s/parts.obj", t->tmp);
+    snprintf(scene, sizeof scene, "%s/parts.ini", t->tmp);
+    CHECK(t, write_text(path, obj) && write_text(scene, VALID_HEAD "[obj]\nfile = parts.obj\nscale = 0.1\nposition = 0 0 -1\n"));
+    CHECK_MSG(t, ashs_load(scene, &sc, &err) == ASHS_OK, "%s", err.text);
+    CHECK(t, sc->objects[0].part_count == 2);
+    CHECK(t, sc->objects[0].parts[0].point_count == 4 && sc->objects[0].parts[0].face_count == 4);
+    CHECK(t, sc->objects[0].parts[1].point_count == 4 && sc->objects[0].parts[1].face_count == 5); /* a quad fans into two */
+    CHECK(t, fabs(sc->objects[0].parts[1].points[0] - 0.2) < 1e-12);
+    CHECK(t, ashs_build(sc, NULL, &w) == ASHS_OK);
+    CHECK(t, ash_body_triangles(w.sheet, 0, 12, NULL, 0) == 9);
+    CHECK(t, step_n(&w, 2));
+    ashs_world_free(&w);
+    ashs_free(sc);
+    CHECK(t, write_text(path, "v 0 0 0\nv 1 0 0\nf 1 2 7\n"));
+    CHECK(t, ashs_load(scene, &sc, &err) == ASHS_ERR_RANGE);
+    CHECK_MSG(t, err.line == 3 && strstr(err.text, "parts.obj:3") && strstr(err.text, "[obj] at line 5"), "%s", err.text);
+}
+
+/* ---- the fuzz entry point ---- */
+
+static uint32_t lcg(uint32_t *s)
+{
+    *s = *s * 1664525u + 1013904223u;
+    return *s >> 8;
+}
+
+/* Mutates a buffer: flips, inserts, deletes and truncates bytes. */
+static size_t mutate(uint8_t *buf, size_t n, size_t cap, uint32_t *seed)
+{
+    int k, edits = 1 + (int)(lcg(seed) % 8);
+    static const char tokens[][8] = {"[", "]", "=", "\n", " ", "nan", "-inf", "..", "1e999", ";", "\t", "0x1", ",", "/", "\0"};
+    for (k = 0; k < edits && n > 0; k++) {
+        size_t at = lcg(seed) % n;
+        switch (lcg(seed) % 5) {
+        case 0: buf[at] = (uint8_t)lcg(seed); break;
+        case 1: n = at; break;
+        case 2: memmove(buf + at, buf + at + 1, n - at - 1); n--; break;
+        default: {
+            const char *tk = tokens[lcg(seed) % (sizeof tokens / sizeof tokens[0])];
+            size_t tl = tk[0] ? strlen(tk) : 1;
+            if (n + tl >= cap) break;
+            memmove(buf + at + tl, buf + at, n - at);
+            memcpy(buf + at, tk, tl);
+            n += tl;
+        }
+        }
+    }
+    return n;
+}
+
+static void fuzz_entry_never_crashes(tester *t)
+{
+    static const char *const files[] = {"fig5_hanging.ini", "fig6_cup.ini", "fig7_poles.ini", "peer_hang.ini", "peer_poles.ini"};
+    uint8_t *seed_buf[5], *buf = (uint8_t *)malloc(1 << 16);
+    size_t seed_n[5];
+    uint32_t seed = 12345;
+    int k, it;
+    CHECK(t, buf != NULL);
+    for (k = 0; k < 5; k++) {
+        char path[ASHS_MAX_PATH];
+        FILE *f;
+        example_path(t, files[k], path, sizeof path);
+        f = fopen(path, "rb");
+        seed_buf[k] = (uint8_t *)malloc(1 << 16);
+        CHECK(t, f && seed_buf[k]);
+        seed_n[k] = fread(seed_buf[k], 1, (1 << 16) - 1, f);
+        fclose(f);
+        CHECK(t, ashs_fuzz_one(seed_buf[k], seed_n[k]) == 0);
+    }
+    for (it = 0; it < 4000; it++) {
+        int s = it % 5;
+        size_t n = seed_n[s];
+        memcpy(buf, seed_buf[s], n);
+        n = mutate(buf, n, 1 << 16, &seed);
+        CHECK(t, ashs_fuzz_one(buf, n) == 0);
+    }
+    for (it = 0; it < 500; it++) { /* pure noise */
+        size_t n = lcg(&seed) % 400, j;
+        for (j = 0; j < n; j++) buf[j] = (uint8_t)lcg(&seed);
+        CHECK(t, ashs_fuzz_one(buf, n) == 0);
+    }
+    CHECK(t, ashs_fuzz_one(NULL, 0) == 0);
+    for (k = 0; k < 5; k++) free(seed_buf[k]);
+    free(buf);
+}
+
+int main(int argc, char **argv)
+{
+    tester t;
+    memset(&t, 0, sizeof t);
+    t.root = argc > 1 ? argv[1] : ".";
+    snprintf(t.tmp, sizeof t.tmp, "%s/build/scene_test_tmp", t.root);
+    if (ashs_make_dirs(t.tmp) != ASHS_OK) { printf("cannot create %s\n0 passed, 1 failed\n", t.tmp); return 1; }
+    run_test(&t, "examples_parse_and_run", examples_parse_and_run);
+    run_test(&t, "peer_scenes_have_the_peers_parameters", peer_scenes_have_the_peers_parameters);
+    run_test(&t, "paper_scenes_have_the_papers_settings", paper_scenes_have_the_papers_settings);
+    run_test(&t, "malformed_syntax", malformed_syntax);
+    run_test(&t, "malformed_values", malformed_values);
+    run_test(&t, "long_line", long_line);
+    run_test(&t, "continuation_lines", continuation_lines);
+    run_test(&t, "file_errors", file_errors);
+    run_test(&t, "override_changes_the_run", override_changes_the_run);
+    run_test(&t, "override_errors_leave_the_scene_alone", override_errors_leave_the_scene_alone);
+    run_test(&t, "no_obstacles_no_collision_tests", no_obstacles_no_collision_tests);
+    run_test(&t, "no_rendering_no_renderer", no_rendering_no_renderer);
+    run_test(&t, "stats_csv_rows", stats_csv_rows);
+    run_test(&t, "clamp_follows_a_circle", clamp_follows_a_circle);
+    run_test(&t, "kinematic_body_moves", kinematic_body_moves);
+    run_test(&t, "cup_is_slabs_base_and_handle", cup_is_slabs_base_and_handle);
+    run_test(&t, "obj_file_of_parts", obj_file_of_parts);
+    run_test(&t, "fuzz_entry_never_crashes", fuzz_entry_never_crashes);
+    printf("%d passed, %d failed\n", t.passed, t.failed);
+    return t.failed != 0;
+}
