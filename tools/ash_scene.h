@@ -68,8 +68,9 @@
                   (required): refined by hand at creation (Figure 5's bands)
      obstacles    [box] half_extents (m, required)   [sphere] radius (m, required)
                   [capsule], [cylinder] radius, half_height (m, required; along local z)
-                  [plane] normal (0 0 1; solid below), draw_size (drawn square side, 2 m)
-                  [hull] points: x y z ... (4..64 points, m)
+                  [plane] normal (0 0 1; solid below), draw_size (drawn square side, 2 m);
+                        position is a point on it; a plane is static
+                  [hull] points: x y z ... in the object's frame (4..64 points, m)
                   [obj] file: Wavefront OBJ relative to the scene file, each `o`/`g` group one
                         convex part (its faces are kept for drawing); scale (1)
                   [cup] the paper's coffee cup, its base centre at `position`: radius (outer,
@@ -93,8 +94,8 @@
                   [camera] the runner frames the sheet and obstacles from the front and above
      [run]        required. steps (>= 0, required); frame_every: write frame outputs every n
                   steps and after the last (10); outputs: any of shaded map obj ply csv video,
-                  or none (csv); fps: video frame rate, 0 = 1 / (time_step frame_every)
-                  clamped to 1..60 (0)
+                  or none (csv); fps: video frames per second, a frame every step; 0: real
+                  time, 1 / time_step, taking every k-th step when that is above 60 (0)
      [render]     width (800), height (600), samples 0|1|2|4|8 (4), background (0.92 0.92
                   0.92), sheet_front, sheet_back (the renderer's defaults), wireframe (false),
                   light: direction towards the key light (0.35 -0.45 0.82)
@@ -165,7 +166,7 @@ typedef enum ashs_result {
 enum {
     ASHS_MAX_LINE = 196,           /* characters per line, without the line break */
     ASHS_MAX_FILE = 1 << 20,       /* bytes per scene file */
-    ASHS_MAX_NAME = 64,            /* scene names and descriptions are cut at 255 */
+    ASHS_MAX_NAME = 64,            /* bytes of a scene name (a description may have 255) */
     ASHS_MAX_PATH = 512,
     ASHS_MAX_HULL_POINTS = 64,     /* [hull]: faces for drawing are found by brute force */
     ASHS_MAX_LIST = 3 * 65536,     /* numbers in one list */
@@ -1511,10 +1512,16 @@ static ashs_result ashs__check_required(ashs__ctx *cx, int s)
     tables[1] = cx->def->keys2;
     for (t = 0; t < 2; t++) {
         const ashs__key *k;
-        for (k = tables[t]; k && k->name; k++)
-            if ((k->flags & ASHS__REQUIRED) && ashs__find(cx->doc, s, k->name) < 0)
+        for (k = tables[t]; k && k->name; k++) {
+            int e, j;
+            if (!(k->flags & ASHS__REQUIRED) || ashs__find(cx->doc, s, k->name) >= 0) continue;
+            if (cx->doc->sec[s].line > 0)
                 return ashs__fail(cx->err, ASHS_ERR_MISSING, cx->doc->file, cx->doc->sec[s].line, cx->doc->sec[s].col,
                                   "[%s] needs the key '%s'", cx->def->name, k->name);
+            for (e = -1, j = 0; j < cx->doc->nent && e < 0; j++) if (cx->doc->ent[j].section == s) e = j;
+            return ashs__fail(cx->err, ASHS_ERR_MISSING, "--set", 0, 0, "%s: the file has no [%s], and a new one needs the key '%s'",
+                              e >= 0 && cx->doc->ent[e].origin ? cx->doc->ent[e].origin : cx->def->name, cx->def->name, k->name);
+        }
     }
     return ASHS_OK;
 }
@@ -1643,10 +1650,14 @@ static ashs_result ashs__obj_flush(ashs__objfile *f)
     if (!ashs__grow((void **)&f->o->parts, &f->part_cap, f->o->part_count + 1, sizeof *part)) return ashs__obj_fail(f, ASHS_ERR_NOMEM, "out of memory");
     part = &f->o->parts[f->o->part_count++];
     memset(part, 0, sizeof *part);
-    f->map = (int *)ASHS_REALLOC(f->map, sizeof(int) * (size_t)(f->nv ? f->nv : 1));
-    part->points = (double *)ASHS_MALLOC(sizeof(double) * 3 * (size_t)f->nv + 1);
+    {
+        int *m = (int *)ASHS_REALLOC(f->map, sizeof(int) * (size_t)(f->nv ? f->nv : 1));
+        if (!m) return ashs__obj_fail(f, ASHS_ERR_NOMEM, "out of memory");
+        f->map = m;
+    }
+    part->points = (double *)ASHS_MALLOC(sizeof(double) * 3 * (size_t)f->nv + 1); /* at most every vertex */
     part->faces = (uint32_t *)ASHS_MALLOC(sizeof(uint32_t) * 3 * (size_t)f->ntri);
-    if (!f->map || !part->points || !part->faces) return ashs__obj_fail(f, ASHS_ERR_NOMEM, "out of memory");
+    if (!part->points || !part->faces) return ashs__obj_fail(f, ASHS_ERR_NOMEM, "out of memory");
     for (k = 0; k < f->nv; k++) f->map[k] = -1;
     for (k = 0; k < 3 * f->ntri; k++) {
         uint32_t g = f->tri[k];
@@ -1822,12 +1833,12 @@ static int ashs__default_inertia(ashs_object *o)
 static ashs_result ashs__finish_motion(ashs__ctx *cx, ashs_object *o)
 {
     int s = cx->sec;
+    if (o->type == ASHS_PLANE && o->motion != ASHS_STATIC) return ashs__fail_key(cx, s, "motion", ASHS_ERR_RANGE, "a plane cannot move");
     if (o->motion == ASHS_KINEMATIC && o->path.type == ASHS_PATH_NONE && o->path.spin == 0)
         return ashs__fail_key(cx, s, "motion", ASHS_ERR_MISSING, "motion = kinematic needs a path (line or circle) or a spin");
     if (o->motion != ASHS_KINEMATIC && (o->path.type != ASHS_PATH_NONE || o->path.spin != 0))
         return ashs__fail_key(cx, s, o->path.type != ASHS_PATH_NONE ? "path" : "spin", ASHS_ERR_RANGE, "only a body with motion = kinematic follows a path or spins");
     if (o->motion != ASHS_DYNAMIC) return ASHS_OK;
-    if (o->type == ASHS_PLANE) return ashs__fail_key(cx, s, "motion", ASHS_ERR_RANGE, "a plane cannot be dynamic");
     if (ashs__find(cx->doc, s, "mass") < 0) return ashs__fail_key(cx, s, "motion", ASHS_ERR_MISSING, "motion = dynamic needs mass (kg)");
     o->inertia_given = ashs__find(cx->doc, s, "inertia") >= 0;
     if (!o->inertia_given && !ashs__default_inertia(o))
@@ -2339,55 +2350,77 @@ static ashs_result ashs__recompile(ashs_scene *sc)
     return ASHS_OK;
 }
 
+/* What an override changed in the doc, so that a failed one can be taken back. */
+typedef struct ashs__change {
+    int entry, added, old_line, old_nsec;
+    char *old_value, *old_origin;
+} ashs__change;
+
+/* Puts value into key of doc section s (hiding the old value's continuation lines). */
+static ashs_result ashs__change_entry(ashs__doc *d, int s, const char *key, const char *value, const char *full, ashs__change *c)
+{
+    int e = ashs__find(d, s, key), k;
+    if (e < 0) {
+        if (ashs__add_entry(d, s, key, value, 0, 0, 0, 0) != ASHS_OK) return ASHS_ERR_NOMEM;
+        c->entry = d->nent - 1;
+        c->added = 1;
+    } else {
+        char *v = ashs__strdup(value);
+        if (!v) return ASHS_ERR_NOMEM;
+        c->entry = e;
+        c->old_value = d->ent[e].value; c->old_origin = d->ent[e].origin; c->old_line = d->ent[e].line;
+        d->ent[e].value = v; d->ent[e].origin = NULL; d->ent[e].line = 0;
+        for (k = e + 1; k < d->nent && d->ent[k].cont && d->ent[k].section == s; k++) d->ent[k].section = -2 - s; /* hidden */
+    }
+    d->ent[c->entry].origin = ashs__strdup(full);
+    return d->ent[c->entry].origin ? ASHS_OK : ASHS_ERR_NOMEM;
+}
+
+/* keep 1: the change stays (hidden lines are dropped); 0: the doc is as it was. */
+static void ashs__finish_change(ashs__doc *d, ashs__change *c, int keep)
+{
+    int k;
+    ashs__entry *e = &d->ent[c->entry];
+    if (keep) {
+        ASHS_FREE(c->old_value);
+        ASHS_FREE(c->old_origin);
+        for (k = 0; k < d->nent; k++) if (d->ent[k].section <= -2) d->ent[k].section = -1;
+        return;
+    }
+    ASHS_FREE(e->origin);
+    ASHS_FREE(e->value);
+    if (c->added) d->nent--;
+    else {
+        e->value = c->old_value; e->origin = c->old_origin; e->line = c->old_line;
+        for (k = 0; k < d->nent; k++) if (d->ent[k].section <= -2) d->ent[k].section = -2 - d->ent[k].section;
+    }
+    d->nsec = c->old_nsec;
+}
+
 ASHSDEF ashs_result ashs_set(ashs_scene *sc, const char *key, const char *value)
 {
-    char sec[ASHS__KEY_MAX], name[ASHS__KEY_MAX], full[400], *old_value = NULL, *old_origin = NULL;
-    int n, s = -1, e, added = 0, k, old_line = 0, old_nsec;
-    ashs__doc *d;
+    char sec[ASHS__KEY_MAX], name[ASHS__KEY_MAX], full[400];
+    int n, s = -1;
+    ashs__change c;
     ashs_result r;
     if (!sc) return ASHS_ERR_NULL;
     ashs__clear_error(&sc->error);
     if (!key || !value) return ashs__fail(&sc->error, ASHS_ERR_NULL, "--set", 0, 0, "key or value is NULL");
-    d = sc->doc;
     snprintf(full, sizeof full, "%s=%s", key, value);
     if (!ashs__split_key(key, sec, name, &n))
         return ashs__fail(&sc->error, ASHS_ERR_SYNTAX, "--set", 0, 0, "%s: expected section.key=value or section.N.key=value", full);
-    if (strlen(value) > ASHS_MAX_LINE) return ashs__fail(&sc->error, ASHS_ERR_LIMIT, "--set", 0, 0, "%.40s...: the value is longer than %d characters", full, ASHS_MAX_LINE);
-    old_nsec = d->nsec;
+    if (strlen(value) > ASHS_MAX_LINE)
+        return ashs__fail(&sc->error, ASHS_ERR_LIMIT, "--set", 0, 0, "%.40s...: the value is longer than %d characters", full, ASHS_MAX_LINE);
+    memset(&c, 0, sizeof c);
+    c.entry = -1;
+    c.old_nsec = sc->doc->nsec;
     r = ashs__set_section(sc, sec, n, full, &s);
     if (r != ASHS_OK) return r;
-    e = ashs__find(d, s, name);
-    if (e < 0) {
-        if (ashs__add_entry(d, s, name, value, 0, 0, 0, 0) != ASHS_OK) return ashs__fail(&sc->error, ASHS_ERR_NOMEM, "--set", 0, 0, "out of memory");
-        e = d->nent - 1;
-        added = 1;
-    } else {
-        old_value = d->ent[e].value;
-        old_origin = d->ent[e].origin;
-        old_line = d->ent[e].line;
-        d->ent[e].value = ashs__strdup(value);
-        if (!d->ent[e].value) { d->ent[e].value = old_value; return ashs__fail(&sc->error, ASHS_ERR_NOMEM, "--set", 0, 0, "out of memory"); }
-        d->ent[e].origin = NULL;
-        d->ent[e].line = 0;
-        for (k = e + 1; k < d->nent && d->ent[k].cont && d->ent[k].section == s; k++) d->ent[k].section = -2 - s; /* hidden */
-    }
-    d->ent[e].origin = ashs__strdup(full);
-    r = d->ent[e].origin ? ashs__recompile(sc) : ashs__fail(&sc->error, ASHS_ERR_NOMEM, "--set", 0, 0, "out of memory");
-    if (r == ASHS_OK) {
-        ASHS_FREE(old_value);
-        ASHS_FREE(old_origin);
-        for (k = 0; k < d->nent; k++) if (d->ent[k].section <= -2) d->ent[k].section = -1; /* removed for good */
-        return ASHS_OK;
-    }
-    /* undo: the scene stays exactly as it was */
-    ASHS_FREE(d->ent[e].origin);
-    if (added) { ASHS_FREE(d->ent[e].value); d->nent--; }
-    else {
-        ASHS_FREE(d->ent[e].value);
-        d->ent[e].value = old_value; d->ent[e].origin = old_origin; d->ent[e].line = old_line;
-        for (k = 0; k < d->nent; k++) if (d->ent[k].section <= -2) d->ent[k].section = -2 - d->ent[k].section;
-    }
-    d->nsec = old_nsec;
+    r = ashs__change_entry(sc->doc, s, name, value, full, &c);
+    if (r != ASHS_OK) r = ashs__fail(&sc->error, r, "--set", 0, 0, "out of memory");
+    else r = ashs__recompile(sc);
+    if (c.entry >= 0) ashs__finish_change(sc->doc, &c, r == ASHS_OK);
+    else sc->doc->nsec = c.old_nsec;
     return r;
 }
 
@@ -2684,7 +2717,7 @@ ASHSDEF ashs_result ashs_build(const ashs_scene *sc, const ashs_build_opts *opts
     int k;
     if (!w) return ASHS_ERR_NULL;
     memset(w, 0, sizeof *w);
-    if (!sc) return ashs__build_fail(w, "ashs_build", "scene is NULL") == ASHS_ERR_BUILD ? ASHS_ERR_NULL : ASHS_ERR_NULL;
+    if (!sc) { snprintf(w->error, sizeof w->error, "ashs_build: scene is NULL"); return ASHS_ERR_NULL; }
     w->scene = sc;
     d = sc->desc;
     if (opts) { d.clock = opts->clock; d.clock_user = opts->clock_user; d.log = opts->log; d.log_user = opts->log_user; }
@@ -2695,8 +2728,7 @@ ASHSDEF ashs_result ashs_build(const ashs_scene *sc, const ashs_build_opts *opts
     for (k = 0; k < sc->object_count; k++) w->body_of_object[k] = -1;
     ar = ash_create(&d, &w->sheet);
     if (ar != ASH_OK) {
-        ashs__build_fail(w, "ash_create", ash_result_string(ar));
-        ashs_world_free(w);
+        ashs_world_free(w); /* clears the world, so the message comes after it */
         snprintf(w->error, sizeof w->error, "ash_create: %s", ash_result_string(ar));
         return ar == ASH_ERR_NOMEM ? ASHS_ERR_NOMEM : ASHS_ERR_BUILD;
     }

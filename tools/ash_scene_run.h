@@ -406,7 +406,7 @@ static ashs_result ashs__open_video(ashs__run *R)
     if (res != ASHR_ERR_UNAVAILABLE) return ashs__run_fail(R, ASHS_ERR_IO, "cannot start the video", R->rep->video_path);
     snprintf(R->rep->video_path, sizeof R->rep->video_path, "%s/%s_video", R->dir, R->sc->name);
     if (ashs_make_dirs(R->rep->video_path) != ASHS_OK) return ashs__run_fail(R, ASHS_ERR_IO, "cannot create", R->rep->video_path);
-    ashs__say(R, "video: ffmpeg is not available, writing a PNG sequence in %s/%s", R->rep->video_path, "");
+    ashs__say(R, "video: ffmpeg is not available, writing a PNG sequence in %s%s", R->rep->video_path, "");
     return ASHS_OK;
 }
 
@@ -471,7 +471,11 @@ static ashs_result ashs__due_outputs(ashs__run *R, int step)
     if (r == ASHS_OK && video) r = ashs__video_frame(R);
     if (r == ASHS_OK && frame) r = ashs__frame_files(R, step);
     if (r == ASHS_OK && R->o->on_step) r = R->o->on_step(R->o->user, &R->w, step);
-    if (r != ASHS_OK) ashs__run_fail(R, r, "stopped after step", NULL);
+    if (r != ASHS_OK) {
+        char what[64];
+        snprintf(what, sizeof what, "stopped at step %d (%s)", step, ashs_result_string(r));
+        ashs__run_fail(R, r, what, NULL);
+    }
     return r;
 }
 

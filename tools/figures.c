@@ -30,6 +30,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 enum { FIG5 = 1, FIG6 = 2, FIG7 = 4, FIG8 = 8, ANIM = 16, SEQ_FRAMES = 6 };
 
@@ -42,7 +43,7 @@ typedef struct options {
 typedef struct scene_log {
     char name[64], file[ASHS_MAX_PATH];
     int ran, steps, points, level;
-    double seconds, sim_total, collision, dynamics, backup, refinement;
+    double seconds, cpu, sim_total, collision, dynamics, backup, refinement;
     int video_mp4, video_frames;
     char video[ASHS_MAX_PATH + 128];
 } scene_log;
@@ -143,7 +144,10 @@ static uint8_t *half_size(const uint8_t *px, int w, int h)
     return out;
 }
 
-static void record(scene_log *lg, const ashs_scene *sc, const ashs_run_report *rep, double seconds)
+/* CPU seconds of this process: on a shared machine the wall clock also counts other jobs. */
+static double cpu_seconds(void) { return (double)clock() / CLOCKS_PER_SEC; }
+
+static void record(scene_log *lg, const ashs_scene *sc, const ashs_run_report *rep, double seconds, double cpu)
 {
     snprintf(lg->name, sizeof lg->name, "%s", sc->name);
     snprintf(lg->file, sizeof lg->file, "%s", sc->file);
@@ -152,6 +156,7 @@ static void record(scene_log *lg, const ashs_scene *sc, const ashs_run_report *r
     lg->points = rep->stats.active_points;
     lg->level = rep->stats.finest_level;
     lg->seconds = seconds;
+    lg->cpu = cpu;
     lg->sim_total = rep->stats.sum.total;
     lg->collision = rep->stats.sum.collision;
     lg->dynamics = rep->stats.sum.dynamics;
@@ -222,7 +227,7 @@ static int run_animated(const options *o, ashr_renderer *r, const char *file, co
     ashs_run_opts ro;
     ashs_run_report rep;
     figure_run fr;
-    double t0 = ashs_monotonic(NULL);
+    double t0 = ashs_monotonic(NULL), c0 = cpu_seconds();
     int ok, k;
     if (!sc) return 0;
     memset(&fr, 0, sizeof fr);
@@ -240,9 +245,9 @@ static int run_animated(const options *o, ashr_renderer *r, const char *file, co
     if (!ok) fprintf(stderr, "figures: %s: %s\n", sc->file, rep.error);
     if (ok && (want & FIG8)) ok = write_sequence(o, &fr);
     if (ok && (o->only & ANIM)) printf("  wrote %s (%s)\n", rep.video_path, rep.video_mp4 ? "MP4 through ffmpeg" : "ffmpeg not found: a PNG sequence");
-    record(lg, sc, &rep, ashs_monotonic(NULL) - t0);
-    printf("  %s: %.1f s (simulation %.1f s: collision %.1f, dynamics %.1f, backing up %.2f, refinement %.2f)\n", name, lg->seconds,
-           lg->sim_total, lg->collision, lg->dynamics, lg->backup, lg->refinement);
+    record(lg, sc, &rep, ashs_monotonic(NULL) - t0, cpu_seconds() - c0);
+    printf("  %s: %.1f s wall, %.1f s CPU (simulation %.1f s: collision %.1f, dynamics %.1f, backing up %.2f, refinement %.2f)\n",
+           name, lg->seconds, lg->cpu, lg->sim_total, lg->collision, lg->dynamics, lg->backup, lg->refinement);
     for (k = 0; k < fr.seq_n; k++) free(fr.seq[k]);
     ashs_free(sc);
     return ok;
@@ -288,7 +293,7 @@ static int figure5(const options *o, scene_log *lg)
 {
     ashs_scene *sc[2] = {load(o, "fig5_hanging.ini"), load(o, "fig5_hanging.ini")};
     ashs_world w[2];
-    double t0 = ashs_monotonic(NULL);
+    double t0 = ashs_monotonic(NULL), c0 = cpu_seconds();
     ashs_build_opts bo;
     int k, ok = sc[0] && sc[1], steps = 0;
     char key[64];
@@ -310,8 +315,8 @@ static int figure5(const options *o, scene_log *lg)
         memset(&rep, 0, sizeof rep);
         rep.steps_done = steps;
         rep.stats = ash_get_stats(w[1].sheet);
-        record(lg, sc[1], &rep, ashs_monotonic(NULL) - t0);
-        printf("  fig5: %.1f s\n", lg->seconds);
+        record(lg, sc[1], &rep, ashs_monotonic(NULL) - t0, cpu_seconds() - c0);
+        printf("  fig5: %.1f s wall, %.1f s CPU\n", lg->seconds, lg->cpu);
     }
     ashs_world_free(&w[0]); ashs_world_free(&w[1]);
     ashs_free(sc[0]); ashs_free(sc[1]);
@@ -321,39 +326,42 @@ static int figure5(const options *o, scene_log *lg)
 static void readme_row(FILE *f, const scene_log *lg)
 {
     if (!lg->ran) return;
-    fprintf(f, "| %s | %s | %d | %d | %d | %.1f | %.2f | %.2f | %.3f | %.3f | %.2f |\n", lg->name, lg->file, lg->steps, lg->points,
-            lg->level, lg->seconds, lg->collision, lg->dynamics, lg->backup, lg->refinement, lg->sim_total);
+    fprintf(f, "| %s | %s | %d | %d | %d | %.1f | %.1f | %.2f | %.2f | %.3f | %.3f | %.2f |\n", lg->name, lg->file, lg->steps,
+            lg->points, lg->level, lg->seconds, lg->cpu, lg->collision, lg->dynamics, lg->backup, lg->refinement, lg->sim_total);
 }
 
+static const char *const readme_files =
+    "- `fig5_hanging.png` - Figure 5: a 10 x 10 sheet clamped along one edge below a rod, hanging; left unrefined,\n"
+    "  right with two bands refined by hand to level 2 (wireframe on, so the bands show). Both keep the same shape.\n"
+    "- `fig6a_cup.png` - Figure 6a: the sheet dropped on the coffee cup (a ring of box slabs, a base and a\n"
+    "  square-section handle, on a table) after 100 steps.\n"
+    "- `fig6b_cup_map.png` - Figure 6b: its refinement map: the parameter square coloured by level, springs drawn.\n"
+    "- `fig7a_poles.png` - Figure 7a: the sheet dropped over four poles, after 170 steps.\n"
+    "- `fig7b_poles_map.png` - Figure 7b: its refinement map.\n"
+    "- `fig8_poles_sequence.png` - Figure 8: six frames of the pole animation, at 6, 12, 20, 32, 55 and 100 % of\n"
+    "  the run (steps 10, 20, 34, 54, 94 and 170), left to right, top to bottom.\n"
+    "- `cup.mp4`, `poles.mp4` - the animations, one frame per step at 60 frames per second (PNG sequences in\n"
+    "  `cup_video/` and `poles_video/` when ffmpeg is missing).\n"
+    "- `cup_stats.csv`, `poles_stats.csv` - Table 1's rows for every step (columns: tools/ash_scene_run.h).\n";
+
 /* figures/README.md: what each file shows and what it took. */
-static void write_readme(const options *o, const scene_log lg[3], double total)
+static void write_readme(const options *o, const scene_log lg[3], double total, double cpu)
 {
     char path[ASHS_MAX_PATH + 64];
     FILE *f;
+    int k;
     snprintf(path, sizeof path, "%s/README.md", o->out);
     if (!(f = fopen(path, "w"))) { fprintf(stderr, "figures: cannot write %s\n", path); return; }
     fprintf(f, "# Figures of \"Adaptive Refinement of Mass/Spring Simulations\" (Hutchinson, Preston, Hewitt 1996)\n\n"
-               "Made by `make figures` (tools/figures.c) from the scene files in examples/; every parameter is in\n"
-               "those files. Images are %d x %d.%s\n\n", o->width, o->height, o->frames > 0 ? " **Run with --frames: not the paper's step counts.**" : "");
-    fprintf(f, "| file | shows |\n|---|---|\n"
-               "| fig5_hanging.png | Figure 5: a 10 x 10 sheet clamped along its top edge, hanging; left unrefined, right with two\n"
-               "  bands refined by hand to level 2 (wireframe on, so the bands show). Both keep the same shape. |\n"
-               "| fig6a_cup.png | Figure 6a: the sheet dropped on the coffee cup (a ring of box slabs, a base and a square-section\n"
-               "  handle), after 100 steps |\n"
-               "| fig6b_cup_map.png | Figure 6b: its refinement map: the parameter square coloured by level, springs drawn |\n"
-               "| fig7a_poles.png | Figure 7a: the sheet dropped over four poles, after 170 steps |\n"
-               "| fig7b_poles_map.png | Figure 7b: its refinement map |\n"
-               "| fig8_poles_sequence.png | Figure 8: six frames of the pole animation, left to right, top to bottom |\n"
-               "| cup.mp4, poles.mp4 | the animations, one frame per step (PNG sequences in cup_video/, poles_video/ when\n"
-               "  ffmpeg is missing) |\n"
-               "| cup_stats.csv, poles_stats.csv | Table 1's rows for every step (see tools/ash_scene_run.h) |\n\n");
-    fprintf(f, "## Measured on this machine (wall clock, seconds; the phases are Table 1's rows, summed)\n\n"
-               "| scene | file | steps | points at end | finest level | wall s | collision | dynamics | backing up | refinement | total |\n"
-               "|---|---|---|---|---|---|---|---|---|---|---|\n");
-    readme_row(f, &lg[0]);
-    readme_row(f, &lg[1]);
-    readme_row(f, &lg[2]);
-    fprintf(f, "\nWhole run: %.1f s.\n", total);
+               "Made by `make figures` (tools/figures.c) from the scene files in examples/, where every parameter is\n"
+               "written down. Images are %d x %d.%s\n\n%s\n", o->width, o->height,
+            o->frames > 0 ? " **Made with --frames: not the paper's step counts.**" : "", readme_files);
+    fprintf(f, "## What it took on this machine\n\nWall and CPU seconds of each scene (with rendering and video); the\n"
+               "phases are Table 1's rows summed over the run (wall clock, measured inside ash_step).\n\n"
+               "| scene | file | steps | points at end | finest level | wall s | CPU s | collision | dynamics | backing up | refinement | total |\n"
+               "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for (k = 0; k < 3; k++) readme_row(f, &lg[k]);
+    fprintf(f, "\nWhole run: %.1f s wall, %.1f s CPU.\n", total, cpu);
     fclose(f);
     printf("  wrote %s\n", path);
 }
@@ -380,7 +388,7 @@ int main(int argc, char **argv)
     if (r && (o.only & (FIG7 | FIG8 | ANIM)))
         ok = run_animated(&o, r, "fig7_poles.ini", "poles", o.only & (FIG7 | FIG8), "fig7a_poles.png", "fig7b_poles_map.png", &lg[2]) && ok;
     ashr_destroy(r);
-    write_readme(&o, lg, ashs_monotonic(NULL) - t0);
-    printf("figures: %s in %.1f s\n", ok ? "done" : "FAILED", ashs_monotonic(NULL) - t0);
+    write_readme(&o, lg, ashs_monotonic(NULL) - t0, cpu_seconds());
+    printf("figures: %s in %.1f s wall, %.1f s CPU\n", ok ? "done" : "FAILED", ashs_monotonic(NULL) - t0, cpu_seconds());
     return ok ? 0 : 1;
 }
