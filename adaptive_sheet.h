@@ -160,7 +160,7 @@ extern "C" {
     X(ASH_ERR_SIZE, "a size is too large: the grid would overflow") \
     X(ASH_ERR_NOMEM, "out of memory") \
     X(ASH_ERR_UNSTABLE, "the time step exceeds the explicit integrator's stability bound") \
-    X(ASH_ERR_DIVERGED, "the step produced a non-finite value and was rolled back") \
+    X(ASH_ERR_DIVERGED, "the step produced a non-finite or runaway value and was rolled back") \
     X(ASH_ERR_STATE, "the call is not valid in the sheet's current state") \
     X(ASH_ERR_UNAVAILABLE, "the feature was not compiled in") \
     X(ASH_ERR_SOLVER, "the linear solver failed (matrix not positive definite)") \
@@ -2432,10 +2432,10 @@ static int ash__leaf_near(const ash_sheet *s, int l, const double x[3], double m
            x[1] <= b[4] + margin && x[2] >= b[2] - margin && x[2] <= b[5] + margin;
 }
 
-/* Height of f above triangle (a, b, c) along its unit normal n oriented toward nf, and the
-   barycentric coordinates of f's projection. Returns 0 for a degenerate triangle. */
+/* Signed distance d of f from the plane of triangle (a, b, c) along its winding normal n, and
+   the barycentric coordinates w of f's projection. Returns 0 for a degenerate triangle. */
 static int ash__tri_project(const double *a, const double *b, const double *c, const double f[3],
-                            const double nf[3], double n[3], double *gap, double w[3])
+                            double n[3], double *d, double w[3])
 {
     double e1[3], e2[3], v[3], len, d00, d01, d11, d20, d21, den;
     int k;
@@ -2444,8 +2444,7 @@ static int ash__tri_project(const double *a, const double *b, const double *c, c
     len = ash__norm(n);
     if (!(len > 1e-300)) return 0;
     for (k = 0; k < 3; k++) n[k] /= len;
-    if (ash__dot(n, nf) < 0) { n[0] = -n[0]; n[1] = -n[1]; n[2] = -n[2]; }
-    *gap = -ash__dot(v, n); /* how far the sheet is on the outer side of f */
+    *d = ash__dot(v, n);
     d00 = ash__dot(e1, e1); d01 = ash__dot(e1, e2); d11 = ash__dot(e2, e2);
     d20 = ash__dot(v, e1); d21 = ash__dot(v, e2);
     den = d00 * d11 - d01 * d01;
@@ -2488,19 +2487,27 @@ static void ash__mix_respond(ash_sheet *s, ash__buf *b, ash__mix *mx, const doub
 }
 
 /* A feature point f of a body (f0 at the sub-step start) against one triangle of a leaf. The
-   sheet must stay at least `thickness` on f's outer side; a triangle that crossed f during the
-   sub-step (it was outside at the start) is pushed back. */
+   sheet must stay at least `thickness` on f's outer side (the side nf points to); a triangle
+   that was already more than that on the inner side at the start is not ours to move. The side
+   is decided once, from the triangle at the start: a triangle standing edge-on to nf (the sheet
+   hanging beside a pole's top) may turn across nf during the sub-step, and judging the end on
+   its own would throw it across the feature (centimetres at once, pumping energy in). */
 static int ash__feature_triangle(ash_sheet *s, ash__body *bd, const double f[3], const double f0[3],
                                  const double nf[3], double P[4][6], double P0[4][6], const int ci[4],
                                  const int cj[4], const int tri[3])
 {
-    double n[3], n0[3], gap, gap0, w[3], w0[3], th = s->desc.thickness, J[3];
+    double N[3], N0[3], n[3], d, d0, side, gap, w[3], w0[3], th = s->desc.thickness, J[3];
     ash__mix mx;
     int k;
-    if (!ash__tri_project(P[tri[0]], P[tri[1]], P[tri[2]], f, nf, n, &gap, w)) return 0;
-    if (gap >= th || w[0] < -1e-9 || w[1] < -1e-9 || w[2] < -1e-9) return 0;
-    if (!ash__tri_project(P0[tri[0]], P0[tri[1]], P0[tri[2]], f0, nf, n0, &gap0, w0)) return 0;
-    if (gap0 < -th) return 0; /* it was already on the inner side: not ours to move */
+    if (!ash__tri_project(P[tri[0]], P[tri[1]], P[tri[2]], f, N, &d, w)) return 0;
+    if (w[0] < -1e-9 || w[1] < -1e-9 || w[2] < -1e-9) return 0;
+    if (!ash__tri_project(P0[tri[0]], P0[tri[1]], P0[tri[2]], f0, N0, &d0, w0)) return 0;
+    side = ash__dot(N0, nf) > 0 ? -1.0 : 1.0; /* f below the sheet when the sheet is outside */
+    if (side * d0 < -th) return 0;
+    if (ash__dot(N, N0) < 0) side = ash__dot(N, nf) > 0 ? -1.0 : 1.0; /* turned over: nf decides */
+    gap = side * d;                           /* how far the sheet is on f's outer side */
+    if (gap >= th) return 0;
+    for (k = 0; k < 3; k++) n[k] = -side * N[k];
     mx.n = 0;
     for (k = 0; k < 3; k++) ash__mix_add(s, &mx, ci[tri[k]], cj[tri[k]], w[k]);
     ash__mix_respond(s, &s->g.buf[s->cur ^ 1], &mx, n, th - gap, bd, f, J);
@@ -3137,16 +3144,22 @@ static ash_result ash__substep(ash_sheet *s, int64_t tau, double t0)
     }
 }
 
+/* 0 if a position or velocity is non-finite or a mass runs away faster than 10^4 sheet sizes per
+   step: an unstable explicit step grows energy exponentially through finite values (1e40 J) long
+   before the first infinity, and a step that returned such a state would be silent garbage. No
+   physical scene comes near the bound (a 1 m sheet at 1/60 s steps: 600 km/s). */
 static int ash__all_finite(const ash_sheet *s)
 {
     const ash__grid *g = &s->g;
     const ash__buf *b = &g->buf[s->cur];
+    const double size = s->desc.size_x > s->desc.size_y ? s->desc.size_x : s->desc.size_y;
+    const double vmax = 1e4 * size / s->desc.time_step, vmax2 = vmax * vmax;
     int k, n = s->level_start[ASH_MAX_LEVEL + 1];
     for (k = 0; k < n; k++) {
         size_t i = (size_t)g->active[k];
-        double sum = (double)b->x[i] + (double)b->y[i] + (double)b->z[i] + (double)b->vx[i] +
-                     (double)b->vy[i] + (double)b->vz[i];
-        if (!ash__finite(sum)) return 0;
+        double vx = (double)b->vx[i], vy = (double)b->vy[i], vz = (double)b->vz[i];
+        double sum = (double)b->x[i] + (double)b->y[i] + (double)b->z[i] + vx + vy + vz;
+        if (!ash__finite(sum) || !(vx * vx + vy * vy + vz * vz <= vmax2)) return 0;
     }
     return 1;
 }
@@ -3205,8 +3218,9 @@ ASHDEF ash_result ash_step(ash_sheet *s)
     if (!ash__all_finite(s)) {
         ash__rollback(s);
         return ash__fail(s, ASH_ERR_DIVERGED,
-                         "ash_step: a position or velocity became non-finite at t = %g s; the "
-                         "step was rolled back (reduce time_step or raise substeps)",
+                         "ash_step: a position or velocity became non-finite or ran away (faster "
+                         "than 1e4 sheet sizes per step) at t = %g s; the step was rolled back "
+                         "(reduce time_step or raise substeps)",
                          s->time);
     }
     s->time = s->snap_time + s->desc.time_step;

@@ -147,7 +147,13 @@ static void diverging_step_is_rolled_back(void)
         h = ash_state_hash(s);
         r = ash_step(s);
     }
-    test_note("diverged at step %d: %s", k, ash_last_error(s));
+    {
+        double ke;
+        ash_energy(s, &ke, NULL, NULL);
+        test_note("diverged at step %d: %s; kinetic energy of the state kept: %.3g J", k, ash_last_error(s), ke);
+        /* caught while it runs away, not only at the first infinity (then ke was ~1e300 J) */
+        ENSURE(ke < 1e12);
+    }
     ENSURE(r == ASH_ERR_DIVERGED);
     ENSURE(ash_state_hash(s) == h);
     ash_destroy(s);
