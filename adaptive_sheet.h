@@ -88,6 +88,32 @@
      does, and count it.) If the refinement makes a level finer than any before, the sub-step
      shrinks, so the whole sub-step is re-run for every active mass at the new size.
 
+     Coarsening (issue 9; off unless desc.coarsen = 1). The paper's Conclusions ask for an
+     unsplitting system that removes masses "only where planarity is likely to be sufficient
+     for more than a few steps". A patch is a mass p raised to level l (above the level its
+     grid position is born at) with the 8 level-l points around it. At the end of every step
+     a patch that is a leaf (each of its points that no other patch needs is at level l) and
+     flat (every opposite-spring angle at p on the level-l and level-(l-1) lattices and at its
+     level-l points is below U + l dS, U + (l-1) dS on the coarser one) counts one more calm
+     step; any other step resets its count. After coarsen_steps calm steps the patch is
+     removed: p drops to level l-1 and the points no other patch needs become virtual. As
+     U < S, the split condition cannot fire at once on the coarse lattice: S - U is the
+     hysteresis in angle, coarsen_steps the hysteresis in time.
+     What is kept. The remaining masses keep their positions, so the surface moves only at the
+     removed points, to the interpolation of the coarse ones; a patch whose removal would move
+     it more than sin(U + l dS) min(hx, hy) / 2^l is kept. Linear momentum is conserved: what
+     the removed masses carried (and, under the consistent rule, what re-lumping the masses
+     changed; their total stays exactly M) goes to the masses that take the region over (those
+     the removed points are now interpolated from, and those whose mass changed) as one common
+     velocity change, the change of least kinetic energy. Under the paper's rule mass leaves
+     with the particles, so the region speeds up by M_removed / M_remaining of its mean
+     velocity; the energy change of every removal is measured (ash_stats).
+     Never coarsened: a patch whose centre is clamped; a patch with any point within
+     2 x thickness of a body (a contact needs its masses: the coarse surface between them
+     could pass through an edge); with feature refinement on, a patch whose centre is within
+     the feature distance plus two level-(l-1) cell diagonals of a thin feature (the feature
+     test would refine it again at the next sub-step).
+
      Rules at the border between levels under the paper's rule (the paper leaves them open;
      these are tested; the consistent rule above uses the leaf-cell springs instead):
        - A mass at level l feels the springs to its 8 level-l lattice neighbours and no others.
@@ -225,6 +251,13 @@ typedef struct ash_desc {
     int initial_room;           /* levels of room in the first grid                (2)      */
     int start_level;            /* refine the whole sheet to this level at create   (0)      */
     int adaptive;               /* 1: the split condition refines; 0: only explicit calls (1) */
+    int coarsen;                /* 1: remove refined patches that stay flat (see COARSENING);
+                                   0 is the paper's behaviour, bit for bit          (0)      */
+    double unsplit_angle;       /* U, degrees: a level-l patch is flat while every opposite-
+                                   spring angle in it is below U + l dS; with coarsen on,
+                                   0 <= U < split_angle (so U + l dS < S + l dS)     (10)     */
+    int coarsen_steps;          /* with coarsen on: consecutive flat steps before a patch is
+                                   removed, 1..65535 (the hysteresis window)          (30)     */
     ash_rule rule;              /*                                                 (PAPER)  */
     ash_integrator integrator;  /*                                          (EXPLICIT_EULER) */
     int check_stability;        /* 1: refuse a step above the explicit bound       (1)      */
@@ -243,6 +276,7 @@ typedef struct ash_desc {
 /* Statistics of the last step and totals since create: the rows of the paper's Table 1. */
 typedef struct ash_phase_times {
     double collision, dynamics, backup, refinement, total; /* seconds */
+    double coarsening; /* seconds: the end-of-step flatness test and removals (desc.coarsen) */
 } ash_phase_times;
 
 typedef struct ash_stats {
@@ -256,6 +290,13 @@ typedef struct ash_stats {
     int64_t spring_evals_sum, substeps_sum, refinements_sum, backups_sum;    /* totals */
     int64_t collision_tests, contacts;                                       /* last step */
     int64_t solver_analyses, solver_factorizations;                          /* totals */
+    /* Coarsening (desc.coarsen), last step and totals: patches removed; thrash cycles (a patch
+       refined again fewer than coarsen_steps steps after it was removed: a refine, coarsen,
+       refine cycle inside the hysteresis window); the change of total energy (kinetic +
+       gravitational + elastic, J) that the removals made; the largest distance the surface
+       moved at a removed point (m; bounded by sin(U + l dS) min(hx, hy) / 2^l). */
+    int64_t coarsenings, coarsenings_sum, thrash_cycles, thrash_cycles_sum;
+    double coarsen_energy, coarsen_energy_sum, coarsen_move, coarsen_move_max;
 } ash_stats;
 
 /* Zero-copy read-only view of the active points. index[k] is the grid index of the k-th active
@@ -601,6 +642,10 @@ typedef struct ash__grid {
     int nsprings, springs_valid;
     ash_real *fx, *fy, *fz;  /* consistent rule: scattered spring forces */
     int32_t *hash_start, *hash_items; /* uniform grid over leaf bounds: cell -> leaves */
+    uint16_t *calm;          /* coarsening: consecutive flat steps of the patch at a node, */
+    uint8_t *calm_lv;        /* counted for the node at this level */
+    int32_t *coarse_at;      /* step (1-based) at which the node's patch was last removed */
+    uint8_t *coarse_lv;      /* the level it dropped to then */
     int hash_dim[3], hash_items_n;
     double hash_lo[3], hash_cell;
     void *block;             /* one allocation holds every array above */
@@ -725,7 +770,7 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     unsigned char *base;
     double total_d = (double)n * (3.0 + 4.0 * sizeof(ash_real) + 2.0 * nbuf * sizeof(ash_real)) +
                      (double)c * (31.0 * sizeof(int32_t) + 6.0 * sizeof(float) + sizeof(ash__undo) + 5.0 * sizeof(ash__spring)) +
-                     3.0 * (double)n * sizeof(ash_real) + 64.0 * 44;
+                     3.0 * (double)n * sizeof(ash_real) + 8.0 * (double)n + 64.0 * 48;
     if (total_d > (double)((size_t)-1) / 2) return ASH_ERR_SIZE;
     sizes[count++] = n;                 /* level */
     sizes[count++] = n;                 /* flags */
@@ -743,6 +788,10 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     sizes[count++] = reals; sizes[count++] = reals; sizes[count++] = reals; /* fx fy fz */
     sizes[count++] = sizeof(int32_t) * (4 * c + 2); /* hash cells */
     sizes[count++] = sizeof(int32_t) * 16 * c;      /* hash items */
+    sizes[count++] = sizeof(uint16_t) * n;          /* calm */
+    sizes[count++] = n;                             /* calm_lv */
+    sizes[count++] = sizeof(int32_t) * n;           /* coarse_at */
+    sizes[count++] = n;                             /* coarse_lv */
     ASH_ASSERT(count <= sizeof sizes / sizeof sizes[0]);
     g->block_size = 0;
     for (k = 0; k < count; k++) g->block_size += (sizes[k] + 63u) & ~(size_t)63u;
@@ -788,6 +837,10 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     ASH__CARVE(g->fz, ash_real);
     ASH__CARVE(g->hash_start, int32_t);
     ASH__CARVE(g->hash_items, int32_t);
+    ASH__CARVE(g->calm, uint16_t);
+    ASH__CARVE(g->calm_lv, uint8_t);
+    ASH__CARVE(g->coarse_at, int32_t);
+    ASH__CARVE(g->coarse_lv, uint8_t);
 #undef ASH__CARVE
     g->nleaf = 0;
     g->leaf_valid = 0;
@@ -797,6 +850,10 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     memset(g->level, ASH__OUTSIDE, n);
     memset(g->flags, 0, n);
     memset(g->mark, 0, n);
+    memset(g->calm, 0, sizeof(uint16_t) * n);
+    memset(g->calm_lv, 0, n);
+    memset(g->coarse_at, 0, sizeof(int32_t) * n);
+    memset(g->coarse_lv, 0, n);
     {
         int i, j;
         for (j = 0; j < g->core_h; j++)
@@ -1252,11 +1309,11 @@ static void ash__advance_clamps(ash_sheet *s, double t, double dtf)
 /* >>refine ----------------------------------------------------------------------------- */
 
 /* Split condition (Section 3.1): does any pair of opposite springs at idx deviate from a
-   straight line by more than the level's tolerance? cos(deviation) = -a.b / (|a||b|), compared
-   without acos. Pairs with an end outside the sheet are skipped. */
-static int ash__creased(const ash_sheet *s, const ash__buf *b, size_t idx, int lev)
+   straight line by more than the angle whose cosine is ct (the level's split tolerance, or the
+   unsplit one when coarsening)? cos(deviation) = -a.b / (|a||b|), compared without acos.
+   Pairs with an end outside the sheet are skipped. */
+static int ash__bent_beyond(const ash_sheet *s, const ash__buf *b, size_t idx, int lev, double ct)
 {
-    double ct = s->cos_tol[lev];
     int d;
     if (ct < -1.0) return 0;
     for (d = 0; d < ASH__DIRS; d += 2) {
@@ -1270,6 +1327,10 @@ static int ash__creased(const ash_sheet *s, const ash__buf *b, size_t idx, int l
         if (dot < ct * nn) return 1;
     }
     return 0;
+}
+static int ash__creased(const ash_sheet *s, const ash__buf *b, size_t idx, int lev)
+{
+    return ash__bent_beyond(s, b, idx, lev, s->cos_tol[lev]);
 }
 
 /* Deviation angle (degrees) of the most creased pair at idx. */
@@ -1364,6 +1425,10 @@ static ash_result ash__regenerate(ash_sheet *s, ash__batch *bt)
         ng.inv_mass[n] = og->inv_mass[o];
         ng.mass_old[n] = og->mass_old[o];
         ng.area[n] = og->area[o];
+        ng.calm[n] = og->calm[o];
+        ng.calm_lv[n] = og->calm_lv[o];
+        ng.coarse_at[n] = og->coarse_at[o];
+        ng.coarse_lv[n] = og->coarse_lv[o];
         for (b = 0; b < 2; b++) {
             const ash__buf *ob = &og->buf[b];
             ash__buf *nb = &ng.buf[b];
@@ -1445,6 +1510,9 @@ static ash_result ash__refine_node(ash_sheet *s, ash__batch *bt, size_t *idx)
     ash__log_undo(s, i, j, (uint8_t)lev);
     g->level[*idx] = (uint8_t)(lev + 1);
     s->stats.refinements++;
+    if (g->coarse_at[*idx] && g->coarse_lv[*idx] == lev &&
+        s->stats.steps + 1 - g->coarse_at[*idx] < s->desc.coarsen_steps)
+        s->stats.thrash_cycles++; /* removed from lev + 1 inside the hysteresis window */
     return ASH_OK;
 }
 
@@ -3044,6 +3112,281 @@ ASHDEF int ash_body_triangles(const ash_sheet *s, int id, int segments, float *t
     return o.n;
 }
 
+/* >>coarsen ---------------------------------------------------------------------------- */
+
+/* Coarsening (issue 9, see THE MODEL): at the end of a step, leaf patches that have stayed flat
+   for coarsen_steps steps are removed. It runs after the step can no longer fail and removes
+   without allocating, so it needs no undo log: a failed step never reaches it. */
+
+/* The level a grid position is born at: the coarsest level whose lattice holds it. */
+static int ash__birth_level(const ash__grid *g, size_t idx)
+{
+    int i, j, ti, tj;
+    ash__ij(g, idx, &i, &j);
+    ti = ash__ctz(i, g->room);
+    tj = ash__ctz(j, g->room);
+    return g->room - (ti < tj ? ti : tj);
+}
+
+/* Does q (born at lev) have a parent other than p: a point of the level-(lev-1) lattice next
+   to it whose refinement to lev activated it too? */
+static int ash__has_other_parent(const ash_sheet *s, size_t q, size_t p, int lev)
+{
+    const ash__grid *g = &s->g;
+    int d, coarse = 2 << (g->room - lev);
+    for (d = 0; d < ASH__DIRS; d++) {
+        size_t r = (size_t)((ptrdiff_t)q + s->off[lev][d]);
+        int ri, rj;
+        if (r == p || !ash__active(g, r) || g->level[r] < lev) continue;
+        ash__ij(g, r, &ri, &rj);
+        if (ri % coarse == 0 && rj % coarse == 0) return 1;
+    }
+    return 0;
+}
+
+/* A patch: its centre p at level lev and the points that go with it (those no other patch
+   needs). */
+typedef struct ash__patch { size_t p, q[ASH__DIRS]; int lev, n; } ash__patch;
+
+/* Fills pt for the patch of p at lev; 0 if it is not a leaf (a point that would go is refined
+   further, so its own patch must go first). */
+static int ash__patch_of(const ash_sheet *s, size_t p, int lev, ash__patch *pt)
+{
+    const ash__grid *g = &s->g;
+    int d;
+    pt->p = p; pt->lev = lev; pt->n = 0;
+    for (d = 0; d < ASH__DIRS; d++) {
+        size_t q = (size_t)((ptrdiff_t)p + s->off[lev][d]);
+        if (!ash__active(g, q) || ash__has_other_parent(s, q, p, lev)) continue;
+        if (g->level[q] != lev) return 0;
+        pt->q[pt->n++] = q;
+    }
+    return 1;
+}
+
+/* Every opposite-spring angle of the patch below the unsplit tolerance: at p on its level-lev
+   lattice and on the coarser one it drops to (so the split condition cannot fire there at
+   once), and at its points of level lev. ct: cosines of the unsplit tolerance per level. */
+static int ash__patch_flat(const ash_sheet *s, const ash__buf *b, size_t p, int lev, const double *ct)
+{
+    const ash__grid *g = &s->g;
+    int d;
+    if (ash__bent_beyond(s, b, p, lev, ct[lev]) || ash__bent_beyond(s, b, p, lev - 1, ct[lev - 1]))
+        return 0;
+    for (d = 0; d < ASH__DIRS; d++) {
+        size_t q = (size_t)((ptrdiff_t)p + s->off[lev][d]);
+        if (g->level[q] == lev && ash__bent_beyond(s, b, q, lev, ct[lev])) return 0;
+    }
+    return 1;
+}
+
+/* Is a point of the patch within 2 x thickness of a body? */
+static int ash__patch_touches(const ash_sheet *s, const ash__buf *b, size_t p, int lev)
+{
+    const ash__grid *g = &s->g;
+    double margin = 2.0 * s->desc.thickness;
+    int d, q, k;
+    for (d = -1; d < ASH__DIRS; d++) {
+        size_t i = d < 0 ? p : (size_t)((ptrdiff_t)p + s->off[lev][d]);
+        double x[3], n[3];
+        if (!ash__active(g, i)) continue;
+        x[0] = b->x[i]; x[1] = b->y[i]; x[2] = b->z[i];
+        for (q = 0; q < s->nbodies; q++) {
+            const ash__body *bd = &s->bodies[q];
+            if (!ash__box_has(bd->box, x, margin)) continue;
+            for (k = 0; k < bd->nshapes; k++)
+                if (ash__box_has(bd->shapes[k].box, x, margin) &&
+                    ash__shape_distance(&bd->shapes[k], x, s->desc.thickness, n) < margin)
+                    return 1;
+        }
+    }
+    return 0;
+}
+
+/* Is the patch's centre close enough to a thin feature that feature refinement would refine
+   the coarse cells again: within the feature distance plus two level-(lev-1) cell diagonals? */
+static int ash__patch_near_feature(const ash_sheet *s, const ash__buf *b, size_t p, int lev)
+{
+    double reach, x[3];
+    int q, f;
+    if (!(s->feature_distance > 0)) return 0;
+    reach = s->feature_distance + 2.0 * sqrt(s->hx * s->hx + s->hy * s->hy) * ldexp(1.0, 1 - lev);
+    x[0] = b->x[p]; x[1] = b->y[p]; x[2] = b->z[p];
+    for (q = 0; q < s->nbodies; q++) {
+        const ash__body *bd = &s->bodies[q];
+        for (f = 0; f < bd->nfeat; f++) {
+            double fx[3], d[3];
+            ash__feature_world(bd->R, bd->b.pos, bd->feat + 6 * f, fx, NULL);
+            d[0] = x[0] - fx[0]; d[1] = x[1] - fx[1]; d[2] = x[2] - fx[2];
+            if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach) return 1;
+        }
+    }
+    return 0;
+}
+
+/* Counts calm steps for every refined point and collects into g.work those whose patch has
+   been calm for coarsen_steps steps. A count belongs to a point at one level: a point that
+   changed level since starts again. */
+static int ash__count_calm(ash_sheet *s, const double *ct)
+{
+    ash__grid *g = &s->g;
+    const ash__buf *b = &g->buf[s->cur];
+    int k, nc = 0, n = s->level_start[ASH_MAX_LEVEL + 1];
+    for (k = 0; k < n; k++) {
+        size_t p = (size_t)g->active[k];
+        int lev = g->level[p];
+        ash__patch pt;
+        if (lev <= ash__birth_level(g, p)) continue;
+        if (g->calm_lv[p] != lev) { g->calm[p] = 0; g->calm_lv[p] = (uint8_t)lev; }
+        if (ash__patch_of(s, p, lev, &pt) && ash__patch_flat(s, b, p, lev, ct)) {
+            if (g->calm[p] < 65535u) g->calm[p]++;
+        } else {
+            g->calm[p] = 0;
+        }
+        if (g->calm[p] >= s->desc.coarsen_steps) g->work[nc++] = (int32_t)p;
+    }
+    return nc;
+}
+
+/* Removes the patch if the surface would move by at most maxmove at its removed points: p drops
+   a level and its points become virtual. Returns 1 if removed, with the largest move in *move. */
+static int ash__patch_remove(ash_sheet *s, const ash__patch *pt, double maxmove, double *move)
+{
+    ash__grid *g = &s->g;
+    const ash__buf *b = &g->buf[s->cur];
+    double worst = 0;
+    int k;
+    for (k = 0; k < pt->n; k++) g->level[pt->q[k]] = ASH__INACTIVE;
+    g->level[pt->p] = (uint8_t)(pt->lev - 1);
+    for (k = 0; k < pt->n; k++) {
+        size_t q = pt->q[k];
+        double st[6], dx, dy, dz, d;
+        int i, j;
+        ash__ij(g, q, &i, &j);
+        ash__state_at(s, b, i, j, st);
+        dx = st[0] - b->x[q]; dy = st[1] - b->y[q]; dz = st[2] - b->z[q];
+        d = sqrt(dx * dx + dy * dy + dz * dz);
+        if (d > worst) worst = d;
+    }
+    if (!(worst <= maxmove)) { /* too far from planar in its own plane: keep it */
+        for (k = 0; k < pt->n; k++) g->level[pt->q[k]] = (uint8_t)pt->lev;
+        g->level[pt->p] = (uint8_t)pt->lev;
+        return 0;
+    }
+    for (k = 0; k < pt->n; k++) ash__tree_remove(g, (int32_t)pt->q[k]);
+    *move = worst;
+    return 1;
+}
+
+static void ash__receive(ash_sheet *s, size_t i, int *n)
+{
+    if (s->g.mark[i]) return;
+    s->g.mark[i] = 1;
+    s->g.work[(*n)++] = (int32_t)i;
+}
+
+/* Restores the linear momentum p0 the sheet had before the removals: the masses that take
+   the removed points over (those they are interpolated from) and those whose mass changed share
+   one velocity change, weighted by mass, the change of least kinetic energy. The removed points
+   are in g.work2[0..nremoved). */
+static void ash__coarsen_momentum(ash_sheet *s, const double p0[3], int nremoved)
+{
+    ash__grid *g = &s->g;
+    ash__buf *b = &g->buf[s->cur];
+    long double msum = 0;
+    double p1[3], dv[3];
+    int k, m, nrec = 0, n = s->level_start[ASH_MAX_LEVEL + 1];
+    for (k = 0; k < nremoved; k++) {
+        ash__mix mx;
+        int i, j;
+        mx.n = 0;
+        ash__ij(g, (size_t)g->work2[k], &i, &j);
+        ash__mix_add(s, &mx, i, j, 1.0);
+        for (m = 0; m < mx.n; m++) ash__receive(s, mx.idx[m], &nrec);
+    }
+    for (k = 0; k < n; k++)
+        if (g->mass_old[g->active[k]] != g->mass[g->active[k]]) ash__receive(s, (size_t)g->active[k], &nrec);
+    for (k = 0; k < nrec; k++) {
+        size_t i = (size_t)g->work[k];
+        g->mark[i] = 0;
+        if (!(g->flags[i] & ASH__FLAG_CLAMPED)) msum += g->mass[i];
+    }
+    if (!(msum > 0)) return;
+    ash_momentum(s, p1);
+    for (m = 0; m < 3; m++) dv[m] = (double)(((long double)p0[m] - p1[m]) / msum);
+    for (k = 0; k < nrec; k++) {
+        size_t i = (size_t)g->work[k];
+        if (g->flags[i] & ASH__FLAG_CLAMPED) continue;
+        b->vx[i] += dv[0]; b->vy[i] += dv[1]; b->vz[i] += dv[2];
+    }
+}
+
+static double ash__total_energy(const ash_sheet *s)
+{
+    double ke, pe, ee;
+    ash_energy(s, &ke, &pe, &ee);
+    return ke + pe + ee;
+}
+
+/* Removes the patch of candidate p if it is still a flat leaf (earlier removals in this pass
+   change its neighbourhood), nothing needs it and the surface stays put; its removed points
+   are appended to g.work2. */
+static int ash__try_coarsen(ash_sheet *s, size_t p, const double *ct, int *nremoved, double *move)
+{
+    ash__grid *g = &s->g;
+    const ash__buf *b = &g->buf[s->cur];
+    int lev = g->level[p], k;
+    double tol = s->desc.unsplit_angle + lev * s->desc.split_angle_step, maxmove;
+    ash__patch pt;
+    if (tol > 90.0) tol = 90.0;
+    maxmove = sin(tol * ASH__PI / 180.0) * (s->hx < s->hy ? s->hx : s->hy) * ldexp(1.0, -lev);
+    if (!ash__patch_of(s, p, lev, &pt) || !ash__patch_flat(s, b, p, lev, ct)) return 0;
+    if ((g->flags[p] & ASH__FLAG_CLAMPED) || ash__patch_touches(s, b, p, lev) ||
+        ash__patch_near_feature(s, b, p, lev))
+        return 0;
+    if (!ash__patch_remove(s, &pt, maxmove, move)) return 0;
+    for (k = 0; k < pt.n; k++) g->work2[(*nremoved)++] = (int32_t)pt.q[k];
+    g->calm[p] = 0;
+    g->calm_lv[p] = (uint8_t)(lev - 1);
+    g->coarse_at[p] = (int32_t)(s->stats.steps + 1);
+    g->coarse_lv[p] = (uint8_t)(lev - 1);
+    return 1;
+}
+
+static double ash__now(const ash_sheet *s);
+
+/* The end-of-step coarsening pass (desc.coarsen). */
+static void ash__coarsen(ash_sheet *s)
+{
+    double t0 = ash__now(s), ct[ASH_MAX_LEVEL + 1], p0[3], e0 = 0, worst = 0;
+    int l, k, ncand, nremoved = 0, removed = 0;
+    for (l = 0; l <= ASH_MAX_LEVEL; l++) {
+        double tol = s->desc.unsplit_angle + l * s->desc.split_angle_step;
+        ct[l] = tol >= 180.0 ? -2.0 : cos(tol * ASH__PI / 180.0);
+    }
+    ncand = ash__count_calm(s, ct);
+    if (ncand > 0) {
+        e0 = ash__total_energy(s);
+        ash_momentum(s, p0);
+        ash__save_masses(s);
+    }
+    for (k = 0; k < ncand; k++) {
+        double move = 0;
+        if (!ash__try_coarsen(s, (size_t)s->g.work[k], ct, &nremoved, &move)) continue;
+        removed++;
+        if (move > worst) worst = move;
+    }
+    if (removed) {
+        ash__rebuild_lists(s);
+        ash__compute_masses(s);
+        ash__coarsen_momentum(s, p0, nremoved);
+        s->stats.coarsenings += removed;
+        s->stats.coarsen_energy += ash__total_energy(s) - e0;
+        if (worst > s->stats.coarsen_move) s->stats.coarsen_move = worst;
+    }
+    s->stats.step.coarsening += ash__now(s) - t0;
+}
+
 /* >>step ------------------------------------------------------------------------------- */
 
 /* Collects into g.work the due masses below max_level whose split condition holds in the
@@ -3157,14 +3500,22 @@ static void ash__begin_stats(ash_sheet *s)
     s->stats.spring_evals = s->stats.substeps = s->stats.refinements = 0;
     s->stats.backups = s->stats.regenerations = 0;
     s->stats.collision_tests = s->stats.contacts = 0;
+    s->stats.coarsenings = s->stats.thrash_cycles = 0;
+    s->stats.coarsen_energy = s->stats.coarsen_move = 0;
 }
 
 static void ash__end_stats(ash_sheet *s, double t0)
 {
     ash_stats *st = &s->stats;
     st->step.total = ash__now(s) - t0;
-    st->step.dynamics = st->step.total - st->step.collision - st->step.backup - st->step.refinement;
+    st->step.dynamics = st->step.total - st->step.collision - st->step.backup - st->step.refinement -
+                        st->step.coarsening;
     if (st->step.dynamics < 0) st->step.dynamics = 0;
+    st->sum.coarsening += st->step.coarsening;
+    st->coarsenings_sum += st->coarsenings;
+    st->thrash_cycles_sum += st->thrash_cycles;
+    st->coarsen_energy_sum += st->coarsen_energy;
+    if (st->coarsen_move > st->coarsen_move_max) st->coarsen_move_max = st->coarsen_move;
     st->sum.collision += st->step.collision;
     st->sum.dynamics += st->step.dynamics;
     st->sum.backup += st->step.backup;
@@ -3211,6 +3562,7 @@ ASHDEF ash_result ash_step(ash_sheet *s)
     }
     s->time = s->snap_time + s->desc.time_step;
     ash__clear_undo(s);
+    if (s->desc.coarsen) ash__coarsen(s);
     s->stats.steps++;
     ash__end_stats(s, t0);
     return ASH_OK;
@@ -3237,6 +3589,9 @@ ASHDEF ash_desc ash_desc_default(void)
     d.initial_room = 2;
     d.start_level = 0;
     d.adaptive = 1;
+    d.coarsen = 0;
+    d.unsplit_angle = 10.0;
+    d.coarsen_steps = 30;
     d.rule = ASH_RULE_PAPER;
     d.integrator = ASH_EXPLICIT_EULER;
     d.check_stability = 1;
@@ -3323,6 +3678,14 @@ static ash_result ash__validate_desc(const ash_desc *d, char *err, size_t errn)
     ASH__CHECK(d->start_level >= 0 && d->start_level <= d->max_level, ASH_ERR_RANGE, "desc: start_level must be in 0..max_level");
     ASH__CHECK(d->initial_room >= 0 && d->initial_room <= ASH_MAX_LEVEL, ASH_ERR_RANGE, "desc: initial_room must be in 0..%d", ASH_MAX_LEVEL);
     ASH__CHECK(d->thickness >= 0, ASH_ERR_RANGE, "desc: thickness must be >= 0 m");
+    ASH__CHECK(d->coarsen == 0 || d->coarsen == 1, ASH_ERR_RANGE, "desc: coarsen must be 0 or 1 (got %d)", d->coarsen);
+    if (d->coarsen) {
+        ASH__CHECK(ash__finite(d->unsplit_angle), ASH_ERR_NOT_FINITE, "desc: unsplit_angle is NaN or infinite");
+        ASH__CHECK(d->unsplit_angle >= 0 && d->unsplit_angle < d->split_angle, ASH_ERR_RANGE,
+                   "desc: unsplit_angle must be in [0, split_angle = %g) degrees (got %g)", d->split_angle, d->unsplit_angle);
+        ASH__CHECK(d->coarsen_steps >= 1 && d->coarsen_steps <= 65535, ASH_ERR_RANGE,
+                   "desc: coarsen_steps must be in 1..65535 (got %d)", d->coarsen_steps);
+    }
     ASH__CHECK((int)d->rule == ASH_RULE_PAPER || (int)d->rule == ASH_RULE_CONSISTENT, ASH_ERR_RANGE, "desc: unknown rule %d", (int)d->rule);
     ASH__CHECK((int)d->integrator >= 0 && (int)d->integrator <= 2, ASH_ERR_RANGE, "desc: unknown integrator %d", (int)d->integrator);
 #ifndef ASH_USE_CHOLMOD
@@ -3747,6 +4110,10 @@ ASHDEF uint64_t ash_state_hash(const ash_sheet *s)
         h = ash__fnv(h, &lev, 1);
         h = ash__fnv(h, &fl, 1);
         h = ash__fnv(h, st, sizeof st);
+        if (s->desc.coarsen) { /* the calm counts decide future removals */
+            h = ash__fnv(h, &g->calm[i], sizeof g->calm[i]);
+            h = ash__fnv(h, &g->calm_lv[i], 1);
+        }
     }
     for (c = 0; c < s->nclamps; c++) {
         h = ash__fnv(h, &s->clamps[c].i0, sizeof(int));
