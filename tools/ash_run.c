@@ -135,6 +135,10 @@ static void print_table(const ashs_scene *sc, const ashs_run_report *rep)
            "  refinement           %10.3f\n  total                %10.3f\n", t->collision, t->dynamics, t->backup, t->refinement, t->total);
     printf("  active points %d, finest level %d, refinements %lld, backups %lld, contacts %lld\n", rep->stats.active_points,
            rep->stats.finest_level, (long long)rep->stats.refinements_sum, (long long)rep->stats.backups_sum, (long long)rep->contacts);
+    if (sc->desc.coarsen) /* issue 9 */
+        printf("  coarsening           %10.3f\n  coarsenings %lld, thrash cycles %lld, energy change %.3g J, largest surface move %.3g m\n",
+               t->coarsening, (long long)rep->stats.coarsenings_sum, (long long)rep->stats.thrash_cycles_sum,
+               rep->stats.coarsen_energy_sum, rep->stats.coarsen_move_max);
     printf("  wall clock %.2f s (with output)\n", rep->elapsed);
 }
 

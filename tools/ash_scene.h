@@ -57,7 +57,10 @@
                   (paper); split_angle: S (25 deg); split_angle_step: dS (15 deg);
                   max_level 0..10 (3); initial_room 0..10 (2); start_level (0);
                   feature_refinement: refine within this distance of thin obstacle features,
-                  0 = off (0 m)
+                  0 = off (0 m); coarsen: remove refined patches that stay flat (false; see
+                  adaptive_sheet.h, Coarsening); unsplit_angle: U, a patch is flat while its
+                  angles are below U + l dS, 0 <= U < split_angle (10 deg); coarsen_steps:
+                  consecutive flat steps before a patch goes, 1..65535 (30)
      [clamp]      i, j: a level-0 index, `last`, `all` or a range `a..b` (`0..last`); required.
                   path: none | line | circle (none); line: path_velocity (0 0 0 m/s); circle:
                   path_radius (m, required), path_frequency (1 Hz), path_normal (0 0 1); the
@@ -270,6 +273,8 @@ typedef struct ashs_sheet_cfg {
     double split_angle, split_angle_step;
     int max_level, initial_room, start_level;
     double feature_refinement;
+    int coarsen, coarsen_steps;
+    double unsplit_angle;
 } ashs_sheet_cfg;
 
 typedef struct ashs_camera {
@@ -1125,6 +1130,9 @@ static const ashs__key ashs__adapt_keys[] = {
     ASHS__K("initial_room", ASHS__INT, 0, 1, 1, ashs__cfg, initial_room, 0, ASH_MAX_LEVEL, NULL, NULL),
     ASHS__K("start_level", ASHS__INT, 0, 1, 1, ashs__cfg, start_level, 0, ASH_MAX_LEVEL, NULL, NULL),
     ASHS__K("feature_refinement", ASHS__REAL, 0, 1, 1, ashs__cfg, feature_refinement, 0, 1e3, "m", NULL),
+    ASHS__K("coarsen", ASHS__BOOL, 0, 1, 1, ashs__cfg, coarsen, 0, 0, NULL, NULL),
+    ASHS__K("unsplit_angle", ASHS__REAL, 0, 1, 1, ashs__cfg, unsplit_angle, 0, 180, "deg", NULL),
+    ASHS__K("coarsen_steps", ASHS__INT, 0, 1, 1, ashs__cfg, coarsen_steps, 1, 65535, NULL, NULL),
     ASHS__END};
 
 /* The path keys, shared by clamps and bodies (whose path is a member of another struct). */
@@ -1293,6 +1301,7 @@ static void ashs__scene_defaults(ashs_scene *sc)
     c->split_angle = d.split_angle; c->split_angle_step = d.split_angle_step;
     c->max_level = d.max_level; c->initial_room = d.initial_room; c->start_level = d.start_level;
     c->feature_refinement = 0;
+    c->coarsen = d.coarsen; c->unsplit_angle = d.unsplit_angle; c->coarsen_steps = d.coarsen_steps;
     sc->camera.up[2] = 1; sc->camera.fov = 40; sc->camera.near_z = 0.05; sc->camera.far_z = 50;
     sc->run.frame_every = 10; sc->run.outputs = ASHS_OUT_CSV;
     sc->render.width = 800; sc->render.height = 600; sc->render.samples = 4;
@@ -2104,6 +2113,7 @@ static void ashs__make_desc(ashs_scene *sc)
     d.rule = c->rule == 0 ? ASH_RULE_PAPER : ASH_RULE_CONSISTENT;
     d.adaptive = c->adaptive; d.split_angle = c->split_angle; d.split_angle_step = c->split_angle_step;
     d.max_level = c->max_level; d.initial_room = c->initial_room; d.start_level = c->start_level;
+    d.coarsen = c->coarsen; d.unsplit_angle = c->unsplit_angle; d.coarsen_steps = c->coarsen_steps;
     sc->desc = d;
 }
 
@@ -2144,6 +2154,8 @@ static ashs_result ashs__finish_sheet(ashs__ctx *cx)
     r = ashs__finish_axes(cx, sh);
     if (r != ASHS_OK) return r;
     if (c->start_level > c->max_level) return ashs__fail_key(cx, ad, "start_level", ASHS_ERR_RANGE, "must be <= max_level (%d)", c->max_level);
+    if (c->coarsen && !(c->unsplit_angle < c->split_angle))
+        return ashs__fail_key(cx, ad, "unsplit_angle", ASHS_ERR_RANGE, "must be below split_angle (%g deg) when coarsen is on", c->split_angle);
     nodes = (ldexp(c->nx - 1.0, c->max_level) + 1) * (ldexp(c->ny - 1.0, c->max_level) + 1);
     if (nodes > 1073741824.0)
         return ashs__fail_key(cx, ad, "max_level", ASHS_ERR_RANGE, "a %d x %d sheet refined to level %d needs %.3g grid nodes (at most 2^30): "
