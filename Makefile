@@ -107,8 +107,12 @@ $(BUILD)/bench_kernel_%.o: tools/bench/bench_kernel.c adaptive_sheet.h | $(BUILD
 	$(CC) $(CFLAGS) -DASH_ACCUM=$* -c $< -o $@
 $(BUILD)/bench: tools/bench/bench.c $(BENCH_OBJ) adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) tools/bench/bench.c $(BENCH_OBJ) -o $@ $(LDLIBS)
-bench: deps $(BUILD)/bench
+# Coarsening (issue 9): examples/crease_lift.ini with and without, against a uniform reference.
+$(BUILD)/bench_coarsen: tools/bench/bench_coarsen.c adaptive_sheet.h tools/ash_scene.h | $(BUILD)
+	$(CC) $(CFLAGS) -DASH_USE_CCD $(shell pkg-config --cflags inih) $< -o $@ $(shell pkg-config --libs inih) -lccd $(LDLIBS)
+bench: deps $(BUILD)/bench $(BUILD)/bench_coarsen
 	$(BUILD)/bench --out bench-out
+	$(BUILD)/bench_coarsen --out bench-out
 
 # Float storage (ASH_REAL) and the header under clang, when present.
 $(BUILD)/real_float: tests/accum_check.c adaptive_sheet.h | $(BUILD)
