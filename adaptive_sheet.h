@@ -98,7 +98,9 @@
      step; any other step resets its count. After coarsen_steps calm steps the patch is
      removed: p drops to level l-1 and the points no other patch needs become virtual. As
      U < S, the split condition cannot fire at once on the coarse lattice: S - U is the
-     hysteresis in angle, coarsen_steps the hysteresis in time.
+     hysteresis in angle, coarsen_steps the hysteresis in time. Thrash guard: a patch refined
+     again within coarsen_steps steps of its removal counts a thrash cycle (ash_stats), and its
+     window doubles (at most 2^8 times), so a cycle cannot repeat at the same rate.
      What is kept. The remaining masses keep their positions, so the surface moves only at the
      removed points, to the interpolation of the coarse ones; a patch whose removal would move
      it more than sin(U + l dS) min(hx, hy) / 2^l is kept. Linear momentum is conserved: what
@@ -646,6 +648,7 @@ typedef struct ash__grid {
     uint8_t *calm_lv;        /* counted for the node at this level */
     int32_t *coarse_at;      /* step (1-based) at which the node's patch was last removed */
     uint8_t *coarse_lv;      /* the level it dropped to then */
+    uint8_t *strikes;        /* thrash cycles of the node's patch: its window is doubled each */
     int hash_dim[3], hash_items_n;
     double hash_lo[3], hash_cell;
     void *block;             /* one allocation holds every array above */
@@ -770,7 +773,7 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     unsigned char *base;
     double total_d = (double)n * (3.0 + 4.0 * sizeof(ash_real) + 2.0 * nbuf * sizeof(ash_real)) +
                      (double)c * (31.0 * sizeof(int32_t) + 6.0 * sizeof(float) + sizeof(ash__undo) + 5.0 * sizeof(ash__spring)) +
-                     3.0 * (double)n * sizeof(ash_real) + 8.0 * (double)n + 64.0 * 48;
+                     3.0 * (double)n * sizeof(ash_real) + 9.0 * (double)n + 64.0 * 48;
     if (total_d > (double)((size_t)-1) / 2) return ASH_ERR_SIZE;
     sizes[count++] = n;                 /* level */
     sizes[count++] = n;                 /* flags */
@@ -792,6 +795,7 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     sizes[count++] = n;                             /* calm_lv */
     sizes[count++] = sizeof(int32_t) * n;           /* coarse_at */
     sizes[count++] = n;                             /* coarse_lv */
+    sizes[count++] = n;                             /* strikes */
     ASH_ASSERT(count <= sizeof sizes / sizeof sizes[0]);
     g->block_size = 0;
     for (k = 0; k < count; k++) g->block_size += (sizes[k] + 63u) & ~(size_t)63u;
@@ -841,6 +845,7 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     ASH__CARVE(g->calm_lv, uint8_t);
     ASH__CARVE(g->coarse_at, int32_t);
     ASH__CARVE(g->coarse_lv, uint8_t);
+    ASH__CARVE(g->strikes, uint8_t);
 #undef ASH__CARVE
     g->nleaf = 0;
     g->leaf_valid = 0;
@@ -854,6 +859,7 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     memset(g->calm_lv, 0, n);
     memset(g->coarse_at, 0, sizeof(int32_t) * n);
     memset(g->coarse_lv, 0, n);
+    memset(g->strikes, 0, n);
     {
         int i, j;
         for (j = 0; j < g->core_h; j++)
@@ -1429,6 +1435,7 @@ static ash_result ash__regenerate(ash_sheet *s, ash__batch *bt)
         ng.calm_lv[n] = og->calm_lv[o];
         ng.coarse_at[n] = og->coarse_at[o];
         ng.coarse_lv[n] = og->coarse_lv[o];
+        ng.strikes[n] = og->strikes[o];
         for (b = 0; b < 2; b++) {
             const ash__buf *ob = &og->buf[b];
             ash__buf *nb = &ng.buf[b];
@@ -1510,9 +1517,6 @@ static ash_result ash__refine_node(ash_sheet *s, ash__batch *bt, size_t *idx)
     ash__log_undo(s, i, j, (uint8_t)lev);
     g->level[*idx] = (uint8_t)(lev + 1);
     s->stats.refinements++;
-    if (g->coarse_at[*idx] && g->coarse_lv[*idx] == lev &&
-        s->stats.steps + 1 - g->coarse_at[*idx] < s->desc.coarsen_steps)
-        s->stats.thrash_cycles++; /* removed from lev + 1 inside the hysteresis window */
     return ASH_OK;
 }
 
@@ -3224,9 +3228,32 @@ static int ash__patch_near_feature(const ash_sheet *s, const ash__buf *b, size_t
     return 0;
 }
 
+/* The thrash guard: a point refined again above the level its patch was removed to, fewer
+   than coarsen_steps steps after the removal, has made a refine-coarsen-refine cycle inside the
+   hysteresis window. It is counted, and the patch's window doubles (up to 2^8 times) so that
+   the cycle cannot repeat at the same rate. Checked at the end of each step, so a step that
+   fails and is rolled back changes nothing. */
+static void ash__check_thrash(ash_sheet *s, size_t p, int lev)
+{
+    ash__grid *g = &s->g;
+    if (!g->coarse_at[p] || lev <= g->coarse_lv[p]) return;
+    if (s->stats.steps + 1 - g->coarse_at[p] < s->desc.coarsen_steps) {
+        s->stats.thrash_cycles++;
+        if (g->strikes[p] < 8) g->strikes[p]++;
+    }
+    g->coarse_at[p] = 0;
+}
+
+/* Calm steps a patch at p needs: coarsen_steps, doubled for each thrash cycle it made. */
+static int ash__window(const ash_sheet *s, size_t p)
+{
+    long w = (long)s->desc.coarsen_steps << s->g.strikes[p];
+    return w > 65535 ? 65535 : (int)w;
+}
+
 /* Counts calm steps for every refined point and collects into g.work those whose patch has
-   been calm for coarsen_steps steps. A count belongs to a point at one level: a point that
-   changed level since starts again. */
+   been calm for its window. A count belongs to a point at one level: a point that changed
+   level since starts again. */
 static int ash__count_calm(ash_sheet *s, const double *ct)
 {
     ash__grid *g = &s->g;
@@ -3237,13 +3264,17 @@ static int ash__count_calm(ash_sheet *s, const double *ct)
         int lev = g->level[p];
         ash__patch pt;
         if (lev <= ash__birth_level(g, p)) continue;
-        if (g->calm_lv[p] != lev) { g->calm[p] = 0; g->calm_lv[p] = (uint8_t)lev; }
+        if (g->calm_lv[p] != lev) {
+            ash__check_thrash(s, p, lev);
+            g->calm[p] = 0;
+            g->calm_lv[p] = (uint8_t)lev;
+        }
         if (ash__patch_of(s, p, lev, &pt) && ash__patch_flat(s, b, p, lev, ct)) {
             if (g->calm[p] < 65535u) g->calm[p]++;
         } else {
             g->calm[p] = 0;
         }
-        if (g->calm[p] >= s->desc.coarsen_steps) g->work[nc++] = (int32_t)p;
+        if (g->calm[p] >= ash__window(s, p)) g->work[nc++] = (int32_t)p;
     }
     return nc;
 }
@@ -4113,6 +4144,7 @@ ASHDEF uint64_t ash_state_hash(const ash_sheet *s)
         if (s->desc.coarsen) { /* the calm counts decide future removals */
             h = ash__fnv(h, &g->calm[i], sizeof g->calm[i]);
             h = ash__fnv(h, &g->calm_lv[i], 1);
+            h = ash__fnv(h, &g->strikes[i], 1);
         }
     }
     for (c = 0; c < s->nclamps; c++) {

@@ -180,6 +180,34 @@ static void a_flat_sheet_coarsens_level_by_level_to_level_zero(void)
     ash_destroy(s);
 }
 
+/* The thrash counter can see a cycle: refining a patch again right after its removal is one,
+   and the guard then makes that patch wait twice as long before it goes again. */
+static void a_patch_refined_again_inside_its_window_is_a_thrash_cycle(void)
+{
+    ash_sheet *s = bumped_sheet(ASH_RULE_CONSISTENT, 1);
+    ash_stats st;
+    int k, before, first = -1, later = -1;
+    ENSURE(s != NULL);
+    for (k = 0; k < 20 && first < 0; k++) {
+        ENSURE_OK(ash_step(s));
+        if (ash_get_stats(s).coarsenings > 0) first = k + 1;
+    }
+    ENSURE(first > 0);
+    before = ash_get_stats(s).active_points;
+    ENSURE_OK(ash_refine_region(s, 0.3, 0.3, 0.7, 0.7, 2)); /* the same patches again */
+    ENSURE_OK(ash_step(s));
+    st = ash_get_stats(s);
+    ENSURE(st.thrash_cycles > 0);
+    for (k = 1; k < 40 && later < 0; k++) {
+        ENSURE_OK(ash_step(s));
+        if (ash_get_stats(s).active_points <= before) later = k + 1;
+    }
+    test_note("first removal after step %d; refined again, %lld thrash cycles; back to %d points %d steps later "
+              "(coarsen_steps 3)", first, (long long)st.thrash_cycles, before, later);
+    ENSURE(later >= 2 * 3); /* the doubled window */
+    ash_destroy(s);
+}
+
 /* A clamp keeps its patch: the refined corner round a clamped mass stays. */
 static void a_clamped_centre_is_never_coarsened(void)
 {
@@ -299,6 +327,7 @@ TEST_SUITE(coarsen)
     TEST_SLOW(creased_then_flat_sheet_returns_to_its_unrefined_points);
     TEST(coarsening_conserves_momentum_and_keeps_the_surface);
     TEST(a_flat_sheet_coarsens_level_by_level_to_level_zero);
+    TEST(a_patch_refined_again_inside_its_window_is_a_thrash_cycle);
     TEST(a_clamped_centre_is_never_coarsened);
     TEST(a_patch_in_contact_is_never_coarsened);
     TEST(off_by_default_leaves_the_stored_hash);
