@@ -109,7 +109,10 @@
      the removed points are now interpolated from, and those whose mass changed) as one common
      velocity change, the change of least kinetic energy. Under the paper's rule mass leaves
      with the particles, so the region speeds up by M_removed / M_remaining of its mean
-     velocity; the energy change of every removal is measured (ash_stats).
+     velocity (and as its refinement adds the new particles' momentum, every refine-coarsen
+     cycle adds momentum: coarsening suits the consistent rule, where thrash cycles are
+     measured at 0 on examples/crease_lift.ini against tens under the paper's rule); the
+     energy change of every removal is measured (ash_stats).
      Never coarsened: a patch whose centre is clamped; a patch with any point within
      2 x thickness of a body (a contact needs its masses: the coarse surface between them
      could pass through an edge); with feature refinement on, a patch whose centre is within
@@ -253,7 +256,8 @@ typedef struct ash_desc {
     int initial_room;           /* levels of room in the first grid                (2)      */
     int start_level;            /* refine the whole sheet to this level at create   (0)      */
     int adaptive;               /* 1: the split condition refines; 0: only explicit calls (1) */
-    int coarsen;                /* 1: remove refined patches that stay flat (see COARSENING);
+    int coarsen;                /* 1: remove refined patches that stay flat (THE MODEL,
+                                   Coarsening; issue 9);
                                    0 is the paper's behaviour, bit for bit          (0)      */
     double unsplit_angle;       /* U, degrees: a level-l patch is flat while every opposite-
                                    spring angle in it is below U + l dS; with coarsen on,

@@ -256,6 +256,43 @@ static void a_patch_in_contact_is_never_coarsened(void)
     ash_destroy(s);
 }
 
+/* Near a thin feature with feature refinement on, the refinement stays: coarsening it would
+   only have the feature test refine it again (a thrash cycle every window). */
+static void a_patch_near_a_refining_feature_is_never_coarsened(void)
+{
+    ash_desc d = ash_desc_default();
+    ash_body_desc bd = ash_body_desc_default();
+    ash_shape box;
+    ash_sheet *s;
+    ash_stats st;
+    int k;
+    d.gravity[2] = 0;
+    d.max_level = 2;
+    d.thickness = 0.002;
+    d.coarsen = 1;
+    d.coarsen_steps = 2;
+    memset(&box, 0, sizeof box);
+    box.type = ASH_SHAPE_BOX;
+    box.half_extents[0] = box.half_extents[1] = box.half_extents[2] = 0.1;
+    bd.shapes = &box; bd.shape_count = 1;
+    /* top 1.5 mm below: inside the broad phase (thickness 2 mm), so the feature test runs; the
+       contact margin (4 mm) covers only the points over the top, the feature reach more */
+    bd.position[0] = 0.5; bd.position[1] = 0.5; bd.position[2] = -0.1015;
+    ENSURE_OK(ash_create(&d, &s));
+    ENSURE_OK(ash_add_body(s, &bd, NULL));
+    ENSURE_OK(ash_set_feature_refinement(s, 0.1));
+    for (k = 0; k < 8; k++) ENSURE_OK(ash_step(s));
+    st = ash_get_stats(s);
+    test_note("%d points, finest level %d, %lld coarsenings, %lld thrash cycles", st.active_points, st.finest_level,
+              (long long)st.coarsenings_sum, (long long)st.thrash_cycles_sum);
+    ENSURE(st.finest_level >= 1);
+    /* every patch here is within the documented reach (feature distance + two level-(l-1)
+       diagonals) of a box corner or edge; without that rule 76 of them go (measured) */
+    ENSURE(st.coarsenings_sum == 0);
+    ENSURE(st.thrash_cycles_sum == 0);
+    ash_destroy(s);
+}
+
 static double not_a_number(void)
 {
     volatile double z = 0.0;
@@ -330,6 +367,7 @@ TEST_SUITE(coarsen)
     TEST(a_patch_refined_again_inside_its_window_is_a_thrash_cycle);
     TEST(a_clamped_centre_is_never_coarsened);
     TEST(a_patch_in_contact_is_never_coarsened);
+    TEST(a_patch_near_a_refining_feature_is_never_coarsened);
     TEST(off_by_default_leaves_the_stored_hash);
     TEST(bad_coarsening_parameters_are_refused);
 }
