@@ -31,7 +31,7 @@ typedef struct opts { const char *scene, *out; int steps, max_level, every; } op
 typedef struct run_result {
     const char *name, *rule;
     int ok, samples_n;
-    double cpu, coarsen_cpu, err_rms, err_max, mean_points, coarsen_energy, coarsen_move;
+    double cpu, coarsen_cpu, err_rms, err_max, err_end, mean_points, coarsen_energy, coarsen_move;
     int peak_points, end_points;
     long long refinements, coarsenings, thrash;
     double *samples; /* the reference's surface: 3 per grid point per sample time */
@@ -102,14 +102,17 @@ static int run(const opts *o, const char *rule, int coarsen, int uniform, const 
         if (!ref) memcpy(r->samples + (size_t)ns * 3 * gw * gh, buf, sizeof(double) * 3 * (size_t)gw * gh);
         else if (ref->samples && ns < ref->samples_n) {
             const double *q = ref->samples + (size_t)ns * 3 * gw * gh;
+            double last = 0;
             int m;
             for (m = 0; m < gw * gh; m++) {
                 double dx = buf[3 * m] - q[3 * m], dy = buf[3 * m + 1] - q[3 * m + 1], dz = buf[3 * m + 2] - q[3 * m + 2];
                 double d2 = dx * dx + dy * dy + dz * dz;
                 sum2 += d2;
+                last += d2;
                 nsq++;
                 if (d2 > worst) worst = d2;
             }
+            r->err_end = sqrt(last / (gw * gh)); /* the latest sample: the settled sheet at the end */
         }
         ns++;
     }
@@ -159,11 +162,11 @@ static void write_reports(const opts *o, const run_result *r, int n)
     f = fopen(path, "w");
     if (f) {
         fprintf(f, "run,rule,ok,cpu_s,coarsening_s,mean_points,peak_points,end_points,refinements,coarsenings,thrash_cycles,"
-                   "coarsen_energy_J,coarsen_move_max_m,err_rms_m,err_max_m\n");
+                   "coarsen_energy_J,coarsen_move_max_m,err_rms_m,err_max_m,err_end_rms_m\n");
         for (k = 0; k < n; k++)
-            fprintf(f, "%s,%s,%d,%.4f,%.4f,%.1f,%d,%d,%lld,%lld,%lld,%.4g,%.4g,%.4g,%.4g\n", r[k].name, r[k].rule, r[k].ok, r[k].cpu,
+            fprintf(f, "%s,%s,%d,%.4f,%.4f,%.1f,%d,%d,%lld,%lld,%lld,%.4g,%.4g,%.4g,%.4g,%.4g\n", r[k].name, r[k].rule, r[k].ok, r[k].cpu,
                     r[k].coarsen_cpu, r[k].mean_points, r[k].peak_points, r[k].end_points, r[k].refinements, r[k].coarsenings,
-                    r[k].thrash, r[k].coarsen_energy, r[k].coarsen_move, r[k].err_rms, r[k].err_max);
+                    r[k].thrash, r[k].coarsen_energy, r[k].coarsen_move, r[k].err_rms, r[k].err_max, r[k].err_end);
         fclose(f);
     }
     snprintf(path, sizeof path, "%s/coarsen.md", o->out);
@@ -171,17 +174,25 @@ static void write_reports(const opts *o, const run_result *r, int n)
     if (!f) { fprintf(stderr, "cannot write %s\n", path); return; }
     fprintf(f, "# Coarsening (issue 9): %s, %d steps, max_level %d\n\n", o->scene, o->steps, o->max_level);
     fprintf(f, "CPU seconds of the simulation (clock()); points = active masses. Error: distance from the uniform\n"
-               "reference's surface at its (u, v) grid points, every %d steps (ash_sample). Written by\n"
+               "reference's surface at its (u, v) grid points, every %d steps (ash_sample): RMS and largest over\n"
+               "all samples, and RMS at the last sample (the settled sheet). The paper's rule has no error\n"
+               "column: its uniform reference is a different material (4^l heavier per area). Written by\n"
                "tools/bench/bench_coarsen.c.\n\n", o->every);
     fprintf(f, "| run | rule | CPU s | coarsening s | mean points | peak | end | refinements | coarsenings | thrash cycles | "
-               "energy change J | largest move m | error RMS m | error max m |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+               "energy change J | largest move m | error RMS m | error max m | error at end m |\n"
+               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (k = 0; k < n; k++) {
-        char rms[32], mx[32];
-        if (r[k].err_rms >= 0) { snprintf(rms, sizeof rms, "%.3g", r[k].err_rms); snprintf(mx, sizeof mx, "%.3g", r[k].err_max); }
-        else { strcpy(rms, "-"); strcpy(mx, "-"); }
-        fprintf(f, "| %s%s | %s | %.2f | %.3f | %.0f | %d | %d | %lld | %lld | %lld | %.3g | %.3g | %s | %s |\n", r[k].name,
+        char rms[32], mx[32], end[32];
+        if (r[k].err_rms >= 0) {
+            snprintf(rms, sizeof rms, "%.3g", r[k].err_rms);
+            snprintf(mx, sizeof mx, "%.3g", r[k].err_max);
+            snprintf(end, sizeof end, "%.3g", r[k].err_end);
+        } else {
+            strcpy(rms, "-"); strcpy(mx, "-"); strcpy(end, "-");
+        }
+        fprintf(f, "| %s%s | %s | %.2f | %.3f | %.0f | %d | %d | %lld | %lld | %lld | %.3g | %.3g | %s | %s | %s |\n", r[k].name,
                 r[k].ok ? "" : " (failed)", r[k].rule, r[k].cpu, r[k].coarsen_cpu, r[k].mean_points, r[k].peak_points,
-                r[k].end_points, r[k].refinements, r[k].coarsenings, r[k].thrash, r[k].coarsen_energy, r[k].coarsen_move, rms, mx);
+                r[k].end_points, r[k].refinements, r[k].coarsenings, r[k].thrash, r[k].coarsen_energy, r[k].coarsen_move, rms, mx, end);
     }
     fclose(f);
     printf("wrote %s/coarsen.md and %s/coarsen.csv\n", o->out, o->out);
@@ -202,11 +213,12 @@ int main(int argc, char **argv)
     run(&o, "consistent", 1, 0, &r[0], &r[2]);
     run(&o, "paper", 0, 0, NULL, &r[3]);
     run(&o, "paper", 1, 0, NULL, &r[4]);
-    r[3].err_rms = r[3].err_max = r[4].err_rms = r[4].err_max = -1;
+    r[0].err_rms = r[0].err_max = r[0].err_end = -1;
+    r[3].err_rms = r[3].err_max = r[3].err_end = r[4].err_rms = r[4].err_max = r[4].err_end = -1;
     for (k = 0; k < 5; k++)
-        printf("%-22s %-10s cpu %7.2f s  mean points %6.0f  end %5d  coarsenings %4lld  thrash %3lld  err rms %.3g max %.3g\n",
+        printf("%-22s %-10s cpu %7.2f s  mean points %6.0f  end %5d  coarsenings %4lld  thrash %3lld  err rms %.3g max %.3g end %.3g\n",
                r[k].name, r[k].rule, r[k].cpu, r[k].mean_points, r[k].end_points, r[k].coarsenings, r[k].thrash, r[k].err_rms,
-               r[k].err_max);
+               r[k].err_max, r[k].err_end);
     write_reports(&o, r, 5);
     for (k = 0; k < 5; k++) free(r[k].samples);
     for (k = 0; k < 5; k++) if (!r[k].ok) return 1;
