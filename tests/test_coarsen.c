@@ -139,9 +139,11 @@ static void coarsening_conserves_momentum_and_keeps_the_surface(void)
         if (rule == ASH_RULE_CONSISTENT) ENSURE_NEAR(ash_total_mass(a), ash_total_mass(b), 1e-14);
         else ENSURE(ash_total_mass(a) < ash_total_mass(b)); /* the paper's particles leave */
         gap = surface_gap(a, b);
-        /* the stated bound at the coarsest level a patch can come from (level 1) */
-        bound = sin((d.unsplit_angle + d.split_angle_step) * 3.14159265358979323846 / 180.0) *
-                (d.size_x / (d.nx - 1)) / 2.0;
+        /* the stated bound, sin(U + l dS) min(hx, hy) / 2^l, for the level-2 patches that go
+           first (a level-1 patch is not a leaf until the level-2 patch at its centre has gone) */
+        ENSURE(ash_get_stats(b).finest_level == 2);
+        bound = sin((d.unsplit_angle + 2 * d.split_angle_step) * 3.14159265358979323846 / 180.0) *
+                (d.size_x / (d.nx - 1)) / 4.0;
         ash_energy(a, &ka, &ga, &ea);
         ash_energy(b, &kb, &gb, &eb);
         test_note("%s rule: step %d removed %lld patches (%d -> %d points); momentum (%.6g %.6g %.6g) vs "
