@@ -50,7 +50,7 @@ $(BUILD)/accum_%: tests/accum_check.c adaptive_sheet.h | $(BUILD)
 $(BUILD)/embed_example: examples/embed.c adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) $< -o $@ $(LDLIBS)
 
-check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/bench $(BUILD)/real_float $(BUILD)/scene_test $(BUILD)/ash_run $(BUILD)/figures
+check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/bench $(BUILD)/real_float $(BUILD)/scene_test $(BUILD)/ash_run $(BUILD)/figures $(BUILD)/bench_coarsen
 
 test: deps
 	@$(MAKE) --no-print-directory check-build $(BUILD)/run_tests
