@@ -50,7 +50,7 @@ $(BUILD)/accum_%: tests/accum_check.c adaptive_sheet.h | $(BUILD)
 $(BUILD)/embed_example: examples/embed.c adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) $< -o $@ $(LDLIBS)
 
-check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/bench $(BUILD)/real_float $(BUILD)/scene_test $(BUILD)/ash_run $(BUILD)/figures
+check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/fuzz_scene_replay $(BUILD)/fuzz_obj_replay $(DET_BINS) $(BUILD)/bench $(BUILD)/real_float $(BUILD)/scene_test $(BUILD)/ash_run $(BUILD)/figures
 
 test: deps
 	@$(MAKE) --no-print-directory check-build $(BUILD)/run_tests
@@ -79,19 +79,27 @@ $(BUILD)/run_tests_san: tests/runner.c tests/impl.c $(TEST_SRC) adaptive_sheet.h
 	$(CC) -std=c99 -Wall -Wextra -Wpedantic -Werror -ffp-contract=off -I. -O1 -g $(SAN) $(TEST_DEFS) tests/runner.c tests/impl.c $(TEST_SRC) -o $@ $(TEST_LIBS) $(LDLIBS)
 
 # Fuzzing: libFuzzer harnesses (clang-14) and a replay main under gcc's sanitizers, so the
-# committed corpus and crash reproducers run even where clang is missing.
-# make fuzz FUZZ_SECONDS=600 runs each harness longer.
+# committed corpora and crash reproducers run even where clang is missing. Three harnesses:
+# api (operations on a sheet), scene (scene files: parse, override, build, step) and obj (the
+# OBJ reader of [obj] obstacles). make fuzz FUZZ_SECONDS=600 runs each for that long; new
+# crashes land in tests/fuzz/reproducers_NAME/ (commit them with the fix).
 FUZZ_SECONDS ?= 600
 CLANG ?= clang-14
-$(BUILD)/fuzz_api_replay: tests/fuzz/fuzz_api.c adaptive_sheet.h | $(BUILD)
-	$(CC) -std=gnu99 -Wall -Wextra -Werror -ffp-contract=off -I. -O1 -g $(SAN) -DASH_FUZZ_MAIN $< -o $@ $(LDLIBS)
-$(BUILD)/fuzz_api: tests/fuzz/fuzz_api.c adaptive_sheet.h | $(BUILD)
-	$(CLANG) -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -I. $< -o $@ $(LDLIBS)
+FUZZ_NAMES = api scene obj
+FUZZ_CFLAGS_api =
+FUZZ_LIBS_api = $(LDLIBS)
+FUZZ_CFLAGS_scene = -DASH_USE_CCD
+FUZZ_LIBS_scene = -linih -lccd $(LDLIBS)
+FUZZ_CFLAGS_obj = -DASH_USE_CCD
+FUZZ_LIBS_obj = -linih -lccd $(LDLIBS)
+FUZZ_DEPS = adaptive_sheet.h tools/ash_scene.h tests/fuzz/fuzz_main.h
+$(BUILD)/fuzz_%_replay: tests/fuzz/fuzz_%.c $(FUZZ_DEPS) | $(BUILD)
+	$(CC) -std=gnu99 -Wall -Wextra -Werror -ffp-contract=off -I. -O1 -g $(SAN) -DASH_FUZZ_MAIN $(FUZZ_CFLAGS_$*) $< -o $@ $(FUZZ_LIBS_$*)
+$(BUILD)/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_DEPS) | $(BUILD)
+	$(CLANG) -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -I. $(FUZZ_CFLAGS_$*) $< -o $@ $(FUZZ_LIBS_$*)
 
-fuzz: $(BUILD)/fuzz_api
-	@mkdir -p $(BUILD)/corpus_api && cp tests/fuzz/corpus_api/* $(BUILD)/corpus_api/
-	$(BUILD)/fuzz_api -max_total_time=$(FUZZ_SECONDS) -max_len=256 -timeout=10 \
-	  -artifact_prefix=tests/fuzz/reproducers_api/ $(BUILD)/corpus_api
+fuzz: $(foreach n,$(FUZZ_NAMES),$(BUILD)/fuzz_$(n))
+	@for n in $(FUZZ_NAMES); do bash tests/fuzz/run_fuzz.sh $(BUILD) $$n $(FUZZ_SECONDS) tests/fuzz/reproducers_$$n/ || exit 1; done
 
 # Scene files, the runner and the figure tool (tools/).
 -include tools/tools.mk
@@ -109,6 +117,22 @@ $(BUILD)/bench: tools/bench/bench.c $(BENCH_OBJ) adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) tools/bench/bench.c $(BENCH_OBJ) -o $@ $(LDLIBS)
 bench: deps $(BUILD)/bench
 	$(BUILD)/bench --out bench-out
+
+# Determinism: the example scenes' final state hashes per accumulation type, against the table
+# tests/determinism_hashes.txt. The hashes hold for this Makefile's flags (gcc, -O2,
+# -ffp-contract=off, no -ffast-math) on x86-64. After an intended change of the physics:
+#     make determinism-hashes
+# rewrites the table (commit it and say why).
+DET_BINS = $(BUILD)/det_scenes_0 $(BUILD)/det_scenes_1 $(BUILD)/det_scenes_2 $(BUILD)/det_scenes_3
+$(BUILD)/det_scenes_%: tests/determinism_scenes.c adaptive_sheet.h tools/ash_scene.h | $(BUILD)
+	$(CC) $(CFLAGS) -DASH_ACCUM=$* -DASH_USE_CCD $< -o $@ -linih -lccd $(LDLIBS)
+.PHONY: determinism-hashes
+determinism-hashes: $(DET_BINS)
+	@{ echo "# accum scene steps final-state-hash: written by make determinism-hashes (tests/determinism_scenes.c)"; \
+	  echo "# gcc -O2 -ffp-contract=off on x86-64; regenerate after an intended change of the physics"; \
+	  for a in 0 1 2 3; do $(BUILD)/det_scenes_$$a --print examples || exit 1; done; } > tests/determinism_hashes.txt.new
+	@mv tests/determinism_hashes.txt.new tests/determinism_hashes.txt
+	@echo "wrote tests/determinism_hashes.txt"; cat tests/determinism_hashes.txt
 
 # Float storage (ASH_REAL) and the header under clang, when present.
 $(BUILD)/real_float: tests/accum_check.c adaptive_sheet.h | $(BUILD)

@@ -1984,6 +1984,11 @@ static double ash__ccd_hull(const ash__shape *h, const double x[3], double r, do
     ccd_real_t depth;
     ccd_vec3_t dir, pos;
     double len;
+    int k;
+    /* libccd squares coordinates: past about 1e150 they overflow and its EPA follows a NULL
+       pointer (a fuzzed hull of 1e200 m crashed). Nothing there is a contact to trust. */
+    for (k = 0; k < 3; k++)
+        if (!(fabs(h->box[k]) < 1e100 && fabs(h->box[3 + k]) < 1e100 && fabs(x[k]) < 1e100)) return 1e300;
     CCD_INIT(&ccd);
     ccd.support1 = ash__ccd_hull_support;
     ccd.support2 = ash__ccd_point_support;

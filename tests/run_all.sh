@@ -29,13 +29,24 @@ check "cppcheck on the core implementation: no findings" bash tests/cppcheck.sh
 check "make bench, tiny run (writes its CSV and report)" bash -c "$B/bench --tiny --out $B/bench-tiny && test -s $B/bench-tiny/results.csv && grep -q Throughput $B/bench-tiny/report.md"
 count_runner "unit and physics tests" "$B/run_tests"
 ASH_TEST_QUICK=1 count_runner "unit tests under ASan+UBSan" "$B/run_tests_san"
-check "fuzz corpus and reproducers replayed under ASan+UBSan (gcc)" "$B/fuzz_api_replay" tests/fuzz/corpus_api tests/fuzz/reproducers_api
-if command -v ${CLANG:-clang-14} >/dev/null 2>&1 && make -s --no-print-directory "$B/fuzz_api" >/dev/null 2>&1; then
-  mkdir -p "$B/corpus_api" && cp tests/fuzz/corpus_api/* "$B/corpus_api/"
-  check "libFuzzer API harness, ${ASH_FUZZ_SECONDS:-20} s" "$B/fuzz_api" -max_total_time=${ASH_FUZZ_SECONDS:-20} -max_len=256 -timeout=10 -artifact_prefix="$B/" "$B/corpus_api"
-else
-  echo "skip libFuzzer API harness: clang-14 with libFuzzer not available"
-fi
+# Fuzzing: every harness's committed corpus and crash reproducers replayed under gcc's ASan and
+# UBSan, then (where clang-14 is present) a bounded libFuzzer run of each from its corpus.
+for h in api scene obj; do
+  check "fuzz $h: corpus and reproducers replayed under ASan+UBSan (gcc)" "$B/fuzz_${h}_replay" tests/fuzz/corpus_$h tests/fuzz/reproducers_$h
+done
+fuzz_seconds() { case $1 in obj) echo "${ASH_FUZZ_SECONDS_OBJ:-10}";; *) echo "${ASH_FUZZ_SECONDS:-20}";; esac; }
+for h in api scene obj; do
+  if command -v ${CLANG:-clang-14} >/dev/null 2>&1 && make -s --no-print-directory "$B/fuzz_$h" >/dev/null 2>&1; then
+    # a crash input lands in $B/fuzz-$h-crash-*: move it to tests/fuzz/reproducers_$h/ with the fix
+    check "libFuzzer $h harness, $(fuzz_seconds $h) s, no crash" bash tests/fuzz/run_fuzz.sh "$B" $h "$(fuzz_seconds $h)" "$B/fuzz-$h-"
+  else
+    echo "skip libFuzzer $h harness: clang-14 with libFuzzer not available"
+  fi
+done
+# Determinism: the example scenes' final state hashes per accumulation type, each run twice.
+for a in 0 1 2 3; do
+  check "determinism: example scenes and reference runs, ASH_ACCUM=$a (table: tests/determinism_hashes.txt; regenerate: make determinism-hashes)" "$B/det_scenes_$a" tests/determinism_hashes.txt examples
+done
 check "renderer compiles and runs as C++" "$B/render_cpp_check"
 count_runner "renderer tests" "$B/render_test"
 count_runner "scene files, runner and malformed-file errors" "$B/scene_test"

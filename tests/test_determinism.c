@@ -1,7 +1,9 @@
-/* Determinism: the same scene run twice gives bit-identical state, and the final state of two
-   reference scenes matches a stored hash per accumulation type. The hashes hold for gcc on
-   x86-64 with the Makefile's flags (-O2 -ffp-contract=off, no -ffast-math): a fused
-   multiply-add or a reordered sum changes the last bits. */
+/* Determinism: the same run twice gives bit-identical state. The stored hashes (the example
+   scenes and this file's reference runs, per accumulation type) are checked by
+   tests/determinism_scenes.c against tests/determinism_hashes.txt, which one command
+   regenerates: make determinism-hashes. They hold for gcc on x86-64 with the Makefile's flags
+   (-O2 -ffp-contract=off, no -ffast-math): a fused multiply-add or a reordered sum changes the
+   last bits. */
 #include "adaptive_sheet.h"
 #include "test.h"
 #include <string.h>
@@ -33,21 +35,7 @@ static void same_run_twice_is_bit_identical(void)
     }
 }
 
-/* Stored hashes of run_reference, ASH_ACCUM = 0 (long double) build. Regenerate (the note
-   above prints them) when a change to the physics is intended, and say so in the commit. */
-static void final_state_matches_stored_hash(void)
-{
-#ifndef ASH_ACCUM /* the default build: long double accumulation */
-    uint64_t hp = run_reference(ASH_RULE_PAPER), hc = run_reference(ASH_RULE_CONSISTENT);
-    ENSURE_MSG(hp == 0x7c9fb15d55367935ull, "paper rule hash %016llx", (unsigned long long)hp);
-    ENSURE_MSG(hc == 0x8094204a93c05eccull, "consistent rule hash %016llx", (unsigned long long)hc);
-#else
-    test_note("no stored hash for ASH_ACCUM = %d", ASH_ACCUM);
-#endif
-}
-
 TEST_SUITE(determinism)
 {
     TEST_SLOW(same_run_twice_is_bit_identical);
-    TEST_SLOW(final_state_matches_stored_hash);
 }

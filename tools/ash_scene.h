@@ -1707,6 +1707,8 @@ static ashs_result ashs__obj_vertex(ashs__objfile *f, const char *s)
         if (end == s || !(x[k] == x[k]) || x[k] - x[k] != 0) return ashs__obj_fail(f, ASHS_ERR_TYPE, "expected 'v x y z' with finite numbers");
         s = end;
     }
+    for (k = 0; k < 3; k++) /* the range of [hull] points, which a scaled vertex must keep too */
+        if (!(fabs(x[k] * f->o->scale) <= 1e6)) return ashs__obj_fail(f, ASHS_ERR_RANGE, "a vertex lies outside -1e6..1e6 m (after scale)");
     if (f->nv >= 1000000) return ashs__obj_fail(f, ASHS_ERR_LIMIT, "more than 1000000 vertices");
     if (!ashs__grow((void **)&f->v, &f->vcap, f->nv + 1, 3 * sizeof(double))) return ashs__obj_fail(f, ASHS_ERR_NOMEM, "out of memory");
     for (k = 0; k < 3; k++) f->v[3 * f->nv + k] = x[k] * f->o->scale;

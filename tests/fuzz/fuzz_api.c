@@ -1,7 +1,7 @@
 /* libFuzzer harness for the API: the input bytes are read as a small desc and then a sequence
    of operations; after each, the invariants are checked: a call either succeeds with every
    active point finite, or fails and leaves the state hash unchanged. Built without libFuzzer
-   (ASH_FUZZ_MAIN), a main replays files or directories of inputs. */
+   (ASH_FUZZ_MAIN), a main replays files or directories of inputs (tests/fuzz/fuzz_main.h). */
 #define ADAPTIVE_SHEET_IMPLEMENTATION
 #include "adaptive_sheet.h"
 #include <stdio.h>
@@ -116,37 +116,5 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 }
 
 #ifdef ASH_FUZZ_MAIN
-/* Replays each file given (or each file in each directory given). */
-#include <dirent.h>
-static int replay_file(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    uint8_t buf[65536];
-    size_t n;
-    if (!f) return 0;
-    n = fread(buf, 1, sizeof buf, f);
-    fclose(f);
-    LLVMFuzzerTestOneInput(buf, n);
-    return 1;
-}
-int main(int argc, char **argv)
-{
-    int i, count = 0;
-    for (i = 1; i < argc; i++) {
-        DIR *dir = opendir(argv[i]);
-        if (!dir) { count += replay_file(argv[i]); continue; }
-        {
-            struct dirent *e;
-            char path[4096];
-            while ((e = readdir(dir)) != NULL) {
-                if (e->d_name[0] == '.') continue;
-                snprintf(path, sizeof path, "%s/%s", argv[i], e->d_name);
-                count += replay_file(path);
-            }
-        }
-        closedir(dir);
-    }
-    printf("replayed %d inputs without a crash\n", count);
-    return 0;
-}
+#include "tests/fuzz/fuzz_main.h"
 #endif
