@@ -333,6 +333,8 @@ ASHDEF ash_result ash_refine_region(ash_sheet *sheet, double u0, double v0, doub
 ASHDEF ash_result ash_set_point(ash_sheet *sheet, int k, const double pos[3], const double vel[3]);
 
 /* ---- queries ---- */
+/* On a NULL sheet every query returns zero (an empty view, zeroed stats and desc, zero time,
+   mass, angle, penetration and hash) and writes zeros to its outputs: never a crash. */
 
 /* Zero-copy view of the active points (see ash_view). */
 ASHDEF ash_view ash_get_view(const ash_sheet *sheet);
@@ -2925,9 +2927,12 @@ ASHDEF ash_result ash_get_body(const ash_sheet *s, int id, double pos[3], double
 
 ASHDEF double ash_max_penetration(const ash_sheet *s)
 {
-    const ash__buf *b = &s->g.buf[s->cur];
-    double worst = 0, th = s->desc.thickness;
+    const ash__buf *b;
+    double worst = 0, th;
     int k, q, m;
+    if (!s) return 0.0;
+    b = &s->g.buf[s->cur];
+    th = s->desc.thickness;
     for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
         size_t i = (size_t)s->g.active[k];
         double x[3], n[3];
@@ -3594,7 +3599,10 @@ ASHDEF ash_result ash_set_point(ash_sheet *s, int k, const double pos[3], const 
 ASHDEF ash_view ash_get_view(const ash_sheet *s)
 {
     ash_view v;
-    const ash__buf *b = &s->g.buf[s->cur];
+    const ash__buf *b;
+    memset(&v, 0, sizeof v);
+    if (!s) return v;
+    b = &s->g.buf[s->cur];
     v.count = s->level_start[ASH_MAX_LEVEL + 1];
     v.index = s->g.active;
     v.x = b->x; v.y = b->y; v.z = b->z; v.vx = b->vx; v.vy = b->vy; v.vz = b->vz;
@@ -3606,14 +3614,28 @@ ASHDEF ash_view ash_get_view(const ash_sheet *s)
 
 ASHDEF void ash_view_uv(const ash_view *view, int k, double *u, double *v)
 {
-    int idx = view->index[k];
+    int idx;
+    if (!view || !u || !v || k < 0 || k >= view->count || !view->index) { if (u) *u = 0; if (v) *v = 0; return; }
+    idx = view->index[k];
     *u = (double)(idx % view->stride - view->pad) / (double)(view->core_w - 1);
     *v = (double)(idx / view->stride - view->pad) / (double)(view->core_h - 1);
 }
 
-ASHDEF ash_stats ash_get_stats(const ash_sheet *s) { return s->stats; }
-ASHDEF double ash_time(const ash_sheet *s) { return s->time; }
-ASHDEF ash_desc ash_get_desc(const ash_sheet *s) { return s->desc; }
+ASHDEF ash_stats ash_get_stats(const ash_sheet *s)
+{
+    ash_stats z;
+    if (s) return s->stats;
+    memset(&z, 0, sizeof z);
+    return z;
+}
+ASHDEF double ash_time(const ash_sheet *s) { return s ? s->time : 0.0; }
+ASHDEF ash_desc ash_get_desc(const ash_sheet *s)
+{
+    ash_desc z;
+    if (s) return s->desc;
+    memset(&z, 0, sizeof z);
+    return z;
+}
 
 /* The leaf cell of level <= room that holds lattice-unit point (fi, fj). */
 static int ash__leaf_of(const ash_sheet *s, double fi, double fj, int *ci, int *cj)
@@ -3666,15 +3688,20 @@ ASHDEF double ash_total_mass(const ash_sheet *s)
 {
     long double m = 0;
     int k;
+    if (!s) return 0.0;
     for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) m += s->g.mass[s->g.active[k]];
     return (double)m;
 }
 
 ASHDEF void ash_momentum(const ash_sheet *s, double p[3])
 {
-    const ash__buf *b = &s->g.buf[s->cur];
+    const ash__buf *b;
     long double q[3] = {0, 0, 0};
     int k;
+    if (!p) return;
+    p[0] = p[1] = p[2] = 0;
+    if (!s) return;
+    b = &s->g.buf[s->cur];
     for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
         size_t i = (size_t)s->g.active[k];
         q[0] += (long double)s->g.mass[i] * b->vx[i];
@@ -3686,10 +3713,16 @@ ASHDEF void ash_momentum(const ash_sheet *s, double p[3])
 
 ASHDEF void ash_energy(const ash_sheet *s, double *kinetic, double *gravity, double *elastic)
 {
-    const ash__grid *g = &s->g;
-    const ash__buf *b = &g->buf[s->cur];
+    const ash__grid *g;
+    const ash__buf *b;
     long double ke = 0, pe = 0, ee = 0;
     int k, d;
+    if (kinetic) *kinetic = 0;
+    if (gravity) *gravity = 0;
+    if (elastic) *elastic = 0;
+    if (!s) return;
+    g = &s->g;
+    b = &g->buf[s->cur];
     for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
         size_t i = (size_t)g->active[k];
         int lev = g->level[i];
@@ -3716,6 +3749,7 @@ ASHDEF double ash_max_crease_angle(const ash_sheet *s)
 {
     double worst = 0;
     int k;
+    if (!s) return 0.0;
     for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
         size_t i = (size_t)s->g.active[k];
         double a = ash__crease_angle(s, &s->g.buf[s->cur], i, s->g.level[i]);
@@ -3734,10 +3768,13 @@ static uint64_t ash__fnv(uint64_t h, const void *p, size_t n)
 
 ASHDEF uint64_t ash_state_hash(const ash_sheet *s)
 {
-    const ash__grid *g = &s->g;
-    const ash__buf *b = &g->buf[s->cur];
+    const ash__grid *g;
+    const ash__buf *b;
     uint64_t h = 1469598103934665603ull;
     int k, c;
+    if (!s) return 0;
+    g = &s->g;
+    b = &g->buf[s->cur];
     for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
         size_t i = (size_t)g->active[k];
         int ii, jj, sh = ASH_MAX_LEVEL - g->room;

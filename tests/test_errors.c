@@ -128,6 +128,284 @@ static void sheet_calls_reject_bad_input_and_keep_state(void)
     ash_destroy(s);
 }
 
+/* A hull (a tetrahedron of side 0.2 m below the sheet) and a sheet that steps onto it. */
+static const double tetra[12] = {0, 0, 0, 0.2, 0, 0, 0, 0.2, 0, 0, 0, 0.2};
+static const uint32_t tetra_faces[12] = {0, 2, 1, 0, 1, 3, 1, 2, 3, 0, 3, 2};
+
+static ash_shape hull_shape(void)
+{
+    ash_shape h;
+    memset(&h, 0, sizeof h);
+    h.type = ASH_SHAPE_HULL;
+    h.points = tetra; h.point_count = 4;
+    h.faces = tetra_faces; h.face_count = 4;
+    return h;
+}
+
+/* One way to spoil a body desc: which field, and the code it must give. */
+typedef struct body_case { const char *what; int code; } body_case;
+
+/* Spoils body desc b (and its one shape sh) in the k-th way; returns 0 past the last. */
+static int spoil_body(int k, ash_body_desc *b, ash_shape *sh, body_case *c)
+{
+    static double nan_points[12];
+    static const uint32_t bad_faces[3] = {0, 1, 4};
+    double nanv = nan(""), inf = HUGE_VAL;
+    c->code = ASH_ERR_NOT_FINITE;
+    switch (k) {
+    case 0: b->position[0] = nanv; c->what = "position NaN"; break;
+    case 1: b->position[1] = inf; c->what = "position +Inf"; break;
+    case 2: b->position[2] = -inf; c->what = "position -Inf"; break;
+    case 3: b->velocity[0] = nanv; c->what = "velocity NaN"; break;
+    case 4: b->angular_velocity[2] = inf; c->what = "angular velocity Inf"; break;
+    case 5: b->inertia[1] = nanv; c->what = "inertia NaN"; break;
+    case 6: b->mass = -inf; c->what = "mass -Inf"; break;
+    case 7: b->orientation[0] = nanv; c->what = "orientation NaN"; break;
+    case 8: b->friction_static = nanv; c->what = "static friction NaN"; break;
+    case 9: b->friction_kinetic = inf; c->what = "kinetic friction Inf"; break;
+    case 10: b->restitution = nanv; c->what = "restitution NaN"; break;
+    case 11: sh->center[0] = nanv; c->what = "shape centre NaN"; break;
+    case 12: sh->rotation[4] = inf; c->what = "shape rotation Inf"; break;
+    case 13: sh->radius = nanv; c->what = "radius NaN"; break;
+    case 14: sh->half_height = inf; c->what = "half height Inf"; break;
+    case 15: sh->half_extents[2] = -inf; c->what = "half extents -Inf"; break;
+    case 16: memcpy(nan_points, tetra, sizeof tetra); nan_points[7] = nanv;
+        *sh = hull_shape(); sh->points = nan_points; c->what = "hull point NaN"; break;
+    default:
+        c->code = ASH_ERR_RANGE;
+        switch (k - 17) {
+        case 0: b->orientation[0] = 2; c->what = "quaternion not unit"; break;
+        case 1: b->friction_static = -0.1; c->what = "negative static friction"; break;
+        case 2: b->friction_kinetic = b->friction_static + 0.1; c->what = "kinetic friction above static"; break;
+        case 3: b->restitution = 1.5; c->what = "restitution above 1"; break;
+        case 4: b->restitution = -0.5; c->what = "negative restitution"; break;
+        case 5: b->dynamic = 1; b->mass = 0; c->what = "dynamic with zero mass"; break;
+        case 6: b->dynamic = 1; b->mass = -1; c->what = "dynamic with negative mass"; break;
+        case 7: b->dynamic = 1; b->mass = 1; b->inertia[0] = -1; c->what = "dynamic with negative inertia"; break;
+        case 8: b->shape_count = -1; c->what = "negative shape count"; break;
+        case 9: b->shape_count = 100001; c->what = "huge shape count"; break;
+        case 10: b->shapes = NULL; c->what = "shapes NULL with a count"; break;
+        case 11: sh->type = (ash_shape_type)99; c->what = "unknown shape type"; break;
+        case 12: sh->type = (ash_shape_type)-1; c->what = "negative shape type"; break;
+        case 13: sh->radius = -0.1; c->what = "negative radius"; break;
+        case 14: sh->half_height = -1; c->what = "negative half height"; break;
+        case 15: sh->half_extents[0] = -0.1; c->what = "negative half extents"; break;
+        case 16: *sh = hull_shape(); sh->points = NULL; c->what = "hull without points"; break;
+        case 17: *sh = hull_shape(); sh->point_count = 0; c->what = "hull of no points"; break;
+        case 18: *sh = hull_shape(); sh->point_count = -3; c->what = "hull of negative count"; break;
+        case 19: *sh = hull_shape(); sh->point_count = 2000000; c->what = "hull of 2e6 points"; break;
+        case 20: *sh = hull_shape(); sh->faces = bad_faces; sh->face_count = 1; c->what = "hull face index out of range"; break;
+        case 21: *sh = hull_shape(); sh->face_count = -1; c->what = "negative face count"; break;
+        case 22: *sh = hull_shape(); sh->faces = NULL; c->what = "faces NULL with a count"; break;
+        default: return 0;
+        }
+    }
+    return 1;
+}
+
+/* ash_add_body and the other body calls: each bad value gets its code, and neither the sheet's
+   state nor its bodies change. */
+static void bodies_reject_bad_input_and_keep_state(void)
+{
+    ash_desc d = ash_desc_default();
+    ash_sheet *s;
+    ash_body_desc good = ash_body_desc_default();
+    ash_shape box;
+    uint64_t h;
+    int k, id = -7, tried = 0;
+    double pos[3], q[4];
+    memset(&box, 0, sizeof box);
+    box.type = ASH_SHAPE_BOX;
+    box.half_extents[0] = box.half_extents[1] = box.half_extents[2] = 0.1;
+    good.shapes = &box; good.shape_count = 1;
+    good.position[0] = 0.5; good.position[1] = 0.5; good.position[2] = -0.3;
+    ENSURE_OK(ash_create(&d, &s));
+    ENSURE_OK(ash_add_body(s, &good, &id));
+    ENSURE(id == 0);
+    for (k = 0; k < 5; k++) ENSURE_OK(ash_step(s));
+    h = ash_state_hash(s);
+    ENSURE(ash_add_body(NULL, &good, &id) == ASH_ERR_NULL);
+    ENSURE(ash_add_body(s, NULL, &id) == ASH_ERR_NULL && ash_state_hash(s) == h && ash_body_count(s) == 1);
+    tried += 2;
+    for (k = 0;; k++) {
+        ash_body_desc b = good;
+        ash_shape sh = box;
+        body_case c;
+        ash_result r;
+        b.shapes = &sh;
+        if (!spoil_body(k, &b, &sh, &c)) break;
+        id = -7;
+        r = ash_add_body(s, &b, &id);
+#ifndef ASH_USE_CCD
+        if (sh.type == ASH_SHAPE_HULL && c.code != ASH_ERR_RANGE && r == ASH_ERR_UNAVAILABLE) continue;
+#endif
+        ENSURE_MSG((int)r == c.code, "%s: %s, expected %s", c.what, ash_result_string(r), ash_result_string((ash_result)c.code));
+        ENSURE_MSG(ash_state_hash(s) == h && ash_body_count(s) == 1 && id == -7, "%s changed the sheet", c.what);
+        ENSURE_MSG(ash_last_error(s)[0] != '\0', "%s: no message", c.what);
+        tried++;
+    }
+    ENSURE(ash_get_body(NULL, 0, pos, q, NULL, NULL) == ASH_ERR_NULL);
+    ENSURE(ash_get_body(s, -1, pos, q, NULL, NULL) == ASH_ERR_RANGE);
+    ENSURE(ash_get_body(s, 1, pos, q, NULL, NULL) == ASH_ERR_RANGE);
+    ENSURE(ash_get_body(s, 0, NULL, NULL, NULL, NULL) == ASH_OK); /* every output may be NULL */
+    ENSURE(ash_body_triangles(s, 1, 8, NULL, 0) == 0 && ash_body_triangles(s, -1, 8, NULL, 0) == 0);
+    ENSURE(ash_body_triangles(NULL, 0, 8, NULL, 0) == 0);
+    ENSURE(ash_body_triangles(s, 0, -5, NULL, 0) == 12); /* segments are clamped; a box is 12 triangles */
+    ENSURE(ash_set_feature_refinement(NULL, 0.1) == ASH_ERR_NULL);
+    ENSURE(ash_set_feature_refinement(s, nan("")) == ASH_ERR_NOT_FINITE);
+    ENSURE(ash_set_feature_refinement(s, HUGE_VAL) == ASH_ERR_NOT_FINITE);
+    ENSURE(ash_set_feature_refinement(s, -0.01) == ASH_ERR_RANGE);
+    tried += 11;
+    ENSURE(ash_state_hash(s) == h);
+    for (k = 0; k < 3; k++) ENSURE_OK(ash_step(s)); /* and it still steps */
+    test_note("%d bad body calls rejected with their codes; state and bodies unchanged", tried);
+    ash_destroy(s);
+}
+
+/* Huge but finite values are not refused, so they must not break anything: a 1e200 m hull
+   (libccd's EPA followed a NULL pointer on it), a 1e300 m sphere far away, and a body at 1e300 m. */
+static void huge_bodies_do_not_break_the_step(void)
+{
+    static double huge[12];
+    ash_desc d = ash_desc_default();
+    ash_sheet *s;
+    ash_body_desc b = ash_body_desc_default();
+    ash_shape sh;
+    int k, c;
+    for (c = 0; c < 3; c++) {
+        d.nx = d.ny = 4;
+        d.origin[0] = d.origin[1] = -0.5;
+        d.origin[2] = 0.02;
+        d.max_level = 1;
+        ENSURE_OK(ash_create(&d, &s));
+        b = ash_body_desc_default();
+        memset(&sh, 0, sizeof sh);
+        if (c == 0) {
+            for (k = 0; k < 12; k++) huge[k] = 1e200 * (k % 3 == k / 3 ? 1 : 0);
+            huge[9] = huge[10] = huge[11] = -1e200;
+            sh.type = ASH_SHAPE_HULL; sh.points = huge; sh.point_count = 4;
+        } else if (c == 1) {
+            sh.type = ASH_SHAPE_SPHERE; sh.radius = 1e300; sh.center[2] = 3e300;
+        } else {
+            sh.type = ASH_SHAPE_BOX; sh.half_extents[0] = sh.half_extents[1] = sh.half_extents[2] = 1;
+            b.position[0] = 1e300;
+        }
+        b.shapes = &sh; b.shape_count = 1;
+#ifndef ASH_USE_CCD
+        if (c == 0) { ENSURE(ash_add_body(s, &b, NULL) == ASH_ERR_UNAVAILABLE); ash_destroy(s); continue; }
+#endif
+        ENSURE_OK(ash_add_body(s, &b, NULL));
+        for (k = 0; k < 3; k++) {
+            uint64_t h = ash_state_hash(s);
+            ash_result r = ash_step(s);
+            ash_view v = ash_get_view(s);
+            int p;
+            if (r != ASH_OK) { ENSURE_MSG(ash_state_hash(s) == h, "case %d: a failed step changed the state", c); break; }
+            for (p = 0; p < v.count; p++) ENSURE_MSG(isfinite(v.z[v.index[p]]) && isfinite(v.vz[v.index[p]]), "case %d: non-finite point", c);
+        }
+        ash_destroy(s);
+    }
+}
+
+/* Calls in the wrong order, or on what is not there: each gives its code (or, for queries, a
+   zero answer) and changes nothing. */
+static void wrong_order_and_null_calls(void)
+{
+    ash_desc d = ash_desc_default();
+    ash_sheet *s = NULL, *none = NULL;
+    ash_mesh m;
+    ash_view v;
+    ash_stats st;
+    uint64_t h;
+    double p[3] = {1, 1, 1}, u = 5, vv = 5, ke = 1, pe = 1, ee = 1;
+    int k;
+    d.nx = 0;
+    ENSURE(ash_create(&d, &none) == ASH_ERR_RANGE && none == NULL);
+    /* everything after a failed create gets the NULL sheet */
+    ENSURE(ash_step(none) == ASH_ERR_NULL);
+    ENSURE(ash_clamp(none, 0, 0, NULL, NULL) == ASH_ERR_NULL);
+    ENSURE(ash_unclamp(none, 0, 0) == ASH_ERR_NULL);
+    ENSURE(ash_set_point(none, 0, p, NULL) == ASH_ERR_NULL);
+    ENSURE(ash_get_mesh(none, &m) == ASH_ERR_NULL);
+    ENSURE(ash_sample(none, 0.5, 0.5, p, NULL) == ASH_ERR_NULL);
+    ENSURE(ash_get_cell_levels(none, NULL, 0, &k, &k) == ASH_ERR_NULL);
+    ENSURE(ash_get_springs(none, NULL, 0) == 0);
+    v = ash_get_view(none);
+    ENSURE(v.count == 0 && v.index == NULL);
+    st = ash_get_stats(none);
+    ENSURE(st.steps == 0 && st.active_points == 0);
+    ENSURE(ash_time(none) == 0 && ash_total_mass(none) == 0 && ash_max_crease_angle(none) == 0);
+    ENSURE(ash_state_hash(none) == 0 && ash_max_penetration(none) == 0 && ash_body_count(none) == 0);
+    ENSURE(ash_get_desc(none).nx == 0);
+    ash_momentum(none, p);
+    ENSURE(p[0] == 0 && p[1] == 0 && p[2] == 0);
+    ash_energy(none, &ke, &pe, &ee);
+    ENSURE(ke == 0 && pe == 0 && ee == 0);
+    ENSURE(strlen(ash_last_error(none)) > 0);
+    ash_mesh_free(none, &m);
+    ash_destroy(none);
+    /* on a live sheet */
+    d = ash_desc_default();
+    ENSURE_OK(ash_create(&d, &s));
+    for (k = 0; k < 4; k++) ENSURE_OK(ash_step(s));
+    h = ash_state_hash(s);
+    ENSURE(ash_unclamp(s, 3, 3) == ASH_ERR_RANGE && ash_state_hash(s) == h); /* never clamped */
+    ENSURE_OK(ash_clamp(s, 3, 3, NULL, NULL));
+    ENSURE_OK(ash_unclamp(s, 3, 3));
+    ENSURE(ash_state_hash(s) == h);                                       /* clamp + unclamp: as before */
+    ENSURE(ash_unclamp(s, 3, 3) == ASH_ERR_RANGE && ash_state_hash(s) == h); /* twice */
+    v = ash_get_view(s);
+    ash_view_uv(&v, v.count, &u, &vv); /* one past the end */
+    ENSURE(u == 0 && vv == 0);
+    ash_view_uv(&v, -1, &u, &vv);
+    ash_view_uv(NULL, 0, &u, &vv);
+    ash_view_uv(&v, 0, NULL, NULL);
+    ENSURE(ash_set_point(s, v.count, p, NULL) == ASH_ERR_RANGE && ash_state_hash(s) == h);
+    ENSURE_OK(ash_set_point(s, 0, NULL, NULL)); /* both NULL: nothing to set */
+    ENSURE(ash_state_hash(s) == h);
+    ENSURE_OK(ash_get_mesh(s, &m));
+    ENSURE_OK(ash_step(s));                  /* the mesh is a copy: it outlives the step */
+    ENSURE(m.vertex_count > 0 && isfinite(m.positions[0]));
+    ash_mesh_free(s, &m);
+    ENSURE(m.positions == NULL && m.vertex_count == 0);
+    ash_mesh_free(s, &m);                    /* twice: the zeroed mesh is ignored */
+    ash_mesh_free(s, NULL);
+    ash_destroy(s);
+    test_note("wrong-order and NULL calls: codes or zero answers, no change, no crash");
+}
+
+/* Rejected calls in the middle of a run leave no trace: the run ends exactly where an
+   undisturbed one does. */
+static void rejected_calls_leave_no_trace_in_the_run(void)
+{
+    ash_desc d = ash_desc_default();
+    ash_sheet *a, *b;
+    ash_body_desc bd = ash_body_desc_default();
+    ash_shape sh;
+    double nanv = nan(""), p[3] = {0, 0, 0};
+    int k;
+    memset(&sh, 0, sizeof sh);
+    sh.type = ASH_SHAPE_SPHERE; sh.radius = -1;
+    bd.shapes = &sh; bd.shape_count = 1;
+    ENSURE_OK(ash_create(&d, &a));
+    ENSURE_OK(ash_create(&d, &b));
+    ash_clamp(a, 0, 9, NULL, NULL); ash_clamp(b, 0, 9, NULL, NULL);
+    for (k = 0; k < 12; k++) {
+        ENSURE_OK(ash_step(a));
+        p[0] = nanv;
+        ENSURE(ash_set_point(b, k, p, NULL) == ASH_ERR_NOT_FINITE);
+        ENSURE(ash_refine_region(b, 0, 0, nanv, 1, 2) == ASH_ERR_NOT_FINITE);
+        ENSURE(ash_add_body(b, &bd, NULL) == ASH_ERR_RANGE);
+        ENSURE(ash_unclamp(b, 5, 5) == ASH_ERR_RANGE);
+        ENSURE(ash_set_feature_refinement(b, -1) == ASH_ERR_RANGE);
+        ENSURE_OK(ash_step(b));
+    }
+    ENSURE(ash_state_hash(a) == ash_state_hash(b));
+    ENSURE(ash_body_count(b) == 0);
+    ash_destroy(a);
+    ash_destroy(b);
+}
+
 /* A step above the stability bound (check disabled) blows up; the step that produces a
    non-finite value is rolled back and reported. */
 static void diverging_step_is_rolled_back(void)
@@ -232,6 +510,10 @@ TEST_SUITE(errors)
 {
     TEST(create_rejects_non_finite_and_out_of_range);
     TEST(sheet_calls_reject_bad_input_and_keep_state);
+    TEST(bodies_reject_bad_input_and_keep_state);
+    TEST(huge_bodies_do_not_break_the_step);
+    TEST(wrong_order_and_null_calls);
+    TEST(rejected_calls_leave_no_trace_in_the_run);
     TEST(diverging_step_is_rolled_back);
     TEST(allocation_failure_everywhere);
 }
