@@ -2826,8 +2826,9 @@ static void ash__body_free(const ash_allocator *al, ash__body *b)
         ash__free(al, b->shapes[i].pts, sizeof(double) * 3 * (size_t)b->shapes[i].npts);
         ash__free(al, b->shapes[i].faces, sizeof(uint32_t) * 3 * (size_t)b->shapes[i].nfaces);
     }
-    ash__free(al, b->shapes, sizeof(ash__shape) * (size_t)b->nshapes);
-    ash__free(al, b->feat, sizeof(double) * 6 * (size_t)b->nfeat);
+    /* the sizes they were allocated with: at least one element each */
+    ash__free(al, b->shapes, sizeof(ash__shape) * (size_t)(b->nshapes ? b->nshapes : 1));
+    ash__free(al, b->feat, sizeof(double) * 6 * (size_t)(b->nfeat ? b->nfeat : 1));
 }
 
 static ash_result ash__copy_shapes(ash_sheet *s, ash__body *b, const ash_body_desc *d)
@@ -2836,13 +2837,13 @@ static ash_result ash__copy_shapes(ash_sheet *s, ash__body *b, const ash_body_de
     b->shapes = (ash__shape *)ash__alloc(&s->al, sizeof(ash__shape) * (size_t)(d->shape_count ? d->shape_count : 1));
     if (!b->shapes) return ASH_ERR_NOMEM;
     memset(b->shapes, 0, sizeof(ash__shape) * (size_t)(d->shape_count ? d->shape_count : 1));
+    b->nshapes = d->shape_count; /* all of them, zeroed: a failure below frees what is there */
     for (i = 0; i < d->shape_count; i++) {
         const ash_shape *in = &d->shapes[i];
         ash__shape *sh = &b->shapes[i];
         sh->type = in->type; sh->r = in->radius; sh->hh = in->half_height;
         for (k = 0; k < 3; k++) { sh->c[k] = in->center[k]; sh->he[k] = in->half_extents[k]; }
         for (k = 0; k < 9; k++) sh->R[k] = ash__rotation_is_zero(in->rotation) ? (k % 4 == 0) : in->rotation[k];
-        b->nshapes = i + 1;
         if (in->type != ASH_SHAPE_HULL) continue;
         sh->pts = (double *)ash__alloc(&s->al, sizeof(double) * 3 * (size_t)in->point_count);
         if (!sh->pts) return ASH_ERR_NOMEM;

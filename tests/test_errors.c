@@ -434,12 +434,16 @@ static void diverging_step_is_rolled_back(void)
 }
 
 /* Allocation failure at every allocation of a create, a refinement that regenerates the grid,
-   and a step that refines: an error is returned, nothing leaks, the state is intact. */
+   and a step that refines: an error is returned, nothing leaks, the state is intact. Each
+   loop fails allocation n = 0, 1, 2, ... until the call gets through, so every allocation it
+   makes has failed once. */
+enum { MAX_INJECTIONS = 100000 };
+
 static void allocation_failure_everywhere(void)
 {
     long n;
-    int failures = 0;
-    for (n = 0; n < 64; n++) {
+    int failures = 0, done = 0;
+    for (n = 0; n < MAX_INJECTIONS && !done; n++) {
         fail_alloc fa = {0, 0, 0};
         ash_desc d = ash_desc_default();
         ash_sheet *s = NULL;
@@ -447,12 +451,14 @@ static void allocation_failure_everywhere(void)
         fa.countdown = n;
         d.allocator.alloc = fa_alloc; d.allocator.free = fa_free; d.allocator.user = &fa;
         r = ash_create(&d, &s);
-        if (r == ASH_OK) { ash_destroy(s); ENSURE(fa.live == 0 && fa.bytes == 0); break; }
+        if (r == ASH_OK) { ash_destroy(s); ENSURE(fa.live == 0 && fa.bytes == 0); done = 1; break; }
         ENSURE(r == ASH_ERR_NOMEM && s == NULL);
         ENSURE_MSG(fa.live == 0 && fa.bytes == 0, "create failing at allocation %ld leaked %ld blocks", n, fa.live);
         failures++;
     }
-    for (n = 0; n < 64; n++) {
+    ENSURE_MSG(done, "create never succeeded");
+    test_note("create: %ld allocations, each failed once", n);
+    for (n = 0, done = 0; n < MAX_INJECTIONS && !done; n++) {
         fail_alloc fa = {-1, 0, 0};
         ash_desc d = ash_desc_default();
         ash_sheet *s = NULL;
@@ -466,8 +472,10 @@ static void allocation_failure_everywhere(void)
         fa.countdown = n;
         r = ash_refine_region(s, 0.4, 0.4, 0.6, 0.6, 3); /* room 2 -> 3 regenerates */
         if (r == ASH_OK) {
+            ENSURE(ash_get_stats(s).room == 3); /* the regeneration happened */
             ash_destroy(s);
             ENSURE(fa.live == 0);
+            done = 1;
             break;
         }
         ENSURE(r == ASH_ERR_NOMEM);
@@ -478,7 +486,9 @@ static void allocation_failure_everywhere(void)
         ENSURE_MSG(fa.live == 0, "leak after refinement failure %ld", n);
         failures++;
     }
-    for (n = 0; n < 64; n++) {
+    ENSURE_MSG(done, "the refinement never succeeded");
+    test_note("refinement with regeneration: %ld allocations, each failed once", n);
+    for (n = 0, done = 0; n < MAX_INJECTIONS && !done; n++) {
         fail_alloc fa = {-1, 0, 0};
         ash_desc d = ash_desc_default();
         ash_sheet *s = NULL;
@@ -495,15 +505,80 @@ static void allocation_failure_everywhere(void)
             h = ash_state_hash(s);
             r = ash_step(s);
         }
-        if (r == ASH_OK) { ash_destroy(s); ENSURE(fa.live == 0); break; }
+        if (r == ASH_OK) { ENSURE(ash_get_stats(s).finest_level == 3); ash_destroy(s); ENSURE(fa.live == 0); done = 1; break; }
         ENSURE(r == ASH_ERR_NOMEM);
         ENSURE_MSG(ash_state_hash(s) == h, "step failing at allocation %ld changed the state", n);
         ash_destroy(s);
         ENSURE(fa.live == 0);
         failures++;
     }
+    ENSURE_MSG(done, "the refining steps never succeeded");
+    test_note("40 refining steps: %ld allocations, each failed once", n);
     test_note("%d injected allocation failures: each returned NOMEM, no leak, state intact", failures);
-    ENSURE(failures >= 3);
+}
+
+/* The same for the calls around collisions and output: adding a hull body, a step with
+   contacts and feature refinement, and building the mesh. */
+static void allocation_failure_in_bodies_and_mesh(void)
+{
+    long n;
+    int failures = 0, done = 0, stage;
+    for (stage = 0; stage < 3; stage++) {
+        for (n = 0, done = 0; n < MAX_INJECTIONS && !done; n++) {
+            fail_alloc fa = {-1, 0, 0};
+            ash_desc d = ash_desc_default();
+            ash_sheet *s = NULL;
+            ash_body_desc b = ash_body_desc_default();
+            ash_shape sh[2];
+            ash_mesh m;
+            ash_result r = ASH_OK;
+            uint64_t h = 0;
+            int k;
+            d.allocator.alloc = fa_alloc; d.allocator.free = fa_free; d.allocator.user = &fa;
+            d.nx = d.ny = 6;
+            d.origin[0] = d.origin[1] = -0.5;
+            d.origin[2] = 0.21; /* 1 cm above the hull's apex: contacts from the third step */
+            memset(sh, 0, sizeof sh);
+#ifdef ASH_USE_CCD
+            sh[0] = hull_shape();
+#else
+            sh[0].type = ASH_SHAPE_BOX; sh[0].half_extents[0] = sh[0].half_extents[1] = sh[0].half_extents[2] = 0.1;
+#endif
+            sh[1].type = ASH_SHAPE_CYLINDER; sh[1].radius = 0.02; sh[1].half_height = 0.1; sh[1].center[0] = 0.3;
+            b.shapes = sh; b.shape_count = 2;
+            ENSURE_OK(ash_create(&d, &s));
+            ENSURE_OK(ash_set_feature_refinement(s, 0.05));
+            if (stage > 0) {
+                ENSURE_OK(ash_add_body(s, &b, NULL));
+                for (k = 0; k < (stage == 2 ? 4 : 0); k++) ENSURE_OK(ash_step(s));
+            }
+            h = ash_state_hash(s);
+            fa.countdown = n;
+            if (stage == 0) r = ash_add_body(s, &b, NULL);
+            else if (stage == 1) for (k = 0; k < 5 && r == ASH_OK; k++) { h = ash_state_hash(s); r = ash_step(s); }
+            else r = ash_get_mesh(s, &m);
+            fa.countdown = -1;
+            if (r == ASH_OK) {
+                if (stage == 1) ENSURE_MSG(ash_get_stats(s).contacts > 0, "the steps met nothing");
+                if (stage == 2) { ENSURE(m.triangle_count > 0); ash_mesh_free(s, &m); }
+                ash_destroy(s);
+                ENSURE(fa.live == 0);
+                done = 1;
+                break;
+            }
+            ENSURE_MSG(r == ASH_ERR_NOMEM, "stage %d, allocation %ld: %s", stage, n, ash_result_string(r));
+            ENSURE_MSG(ash_state_hash(s) == h, "stage %d failing at allocation %ld changed the state", stage, n);
+            ENSURE_MSG(ash_body_count(s) == (stage > 0), "stage %d failing at allocation %ld changed the bodies", stage, n);
+            if (stage == 2) ENSURE(m.positions == NULL && m.vertex_count == 0);
+            ENSURE_OK(ash_step(s)); /* still usable */
+            ash_destroy(s);
+            ENSURE_MSG(fa.live == 0 && fa.bytes == 0, "stage %d failing at allocation %ld leaked %ld blocks", stage, n, fa.live);
+            failures++;
+        }
+        ENSURE_MSG(done, "stage %d never succeeded", stage);
+        test_note("%s: %ld allocations, each failed once", stage == 0 ? "add a hull body" : stage == 1 ? "5 steps with contacts" : "get the mesh", n);
+    }
+    test_note("%d injected allocation failures: each returned NOMEM, no leak, state and bodies intact", failures);
 }
 
 TEST_SUITE(errors)
@@ -516,4 +591,5 @@ TEST_SUITE(errors)
     TEST(rejected_calls_leave_no_trace_in_the_run);
     TEST(diverging_step_is_rolled_back);
     TEST(allocation_failure_everywhere);
+    TEST(allocation_failure_in_bodies_and_mesh);
 }
