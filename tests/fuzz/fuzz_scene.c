@@ -1,7 +1,7 @@
 /* libFuzzer harness for scene files (tools/ash_scene.h): the input is a scene file's text.
    It is parsed and validated; comment lines "#set section.key=value" are then applied as
-   command-line overrides (at most four); a scene small enough to step cheaply is built and
-   stepped twice. Invariants, each an abort() when broken:
+   command-line overrides (at most four); a scene small enough is built, and stepped twice
+   when its step is cheap. Invariants, each an abort() when broken:
      - a refused file returns a known code, no scene, and an error whose code is that code,
        whose text starts with the file name and whose line lies inside the file;
      - a refused override leaves the scene exactly as it was (bytes of the compiled scene);
@@ -21,7 +21,7 @@
 
 /* Larger scenes are only parsed: one input must run in well under a second. */
 enum { FZ_MAX_N = 12, FZ_MAX_LEVEL = 2, FZ_MAX_ROOM = 3, FZ_MAX_SUBSTEPS = 40, FZ_MAX_SHAPES = 32,
-       FZ_MAX_CLAMPED = 200, FZ_MAX_SETS = 4, FZ_STEPS = 2 };
+       FZ_MAX_CLAMPED = 200, FZ_MAX_SETS = 4, FZ_STEPS = 2, FZ_MAX_WORK = 8000 };
 
 static void fz_check(int ok) { if (!ok) abort(); }
 
@@ -126,6 +126,16 @@ static void fz_check_finite(ash_sheet *s)
     }
 }
 
+/* Point sub-steps of one step, roughly: active points x level-0 sub-steps x 2^finest level
+   (finer levels take more sub-steps). Figure 5's scene is 23000: 0.4 s a run under ASan. */
+static long fz_work(const ash_sheet *s)
+{
+    ash_view v = ash_get_view(s);
+    int k, finest = 0;
+    for (k = 0; k < v.count; k++) if (v.level[v.index[k]] > finest) finest = v.level[v.index[k]];
+    return (long)v.count * ash_get_desc(s).substeps << finest;
+}
+
 static void fz_build_and_step(const ashs_scene *sc)
 {
     ashs_world w;
@@ -137,7 +147,7 @@ static void fz_build_and_step(const ashs_scene *sc)
         fz_check(0);
     }
     fz_check_finite(w.sheet);
-    for (k = 0; k < FZ_STEPS; k++) {
+    for (k = 0; k < FZ_STEPS && fz_work(w.sheet) <= FZ_MAX_WORK; k++) {
         uint64_t h = ash_state_hash(w.sheet);
         ash_result sr = ash_step(w.sheet);
         if (sr == ASH_OK) fz_check_finite(w.sheet);

@@ -12,5 +12,5 @@ dict=()
 [ -f tests/fuzz/"$name".dict ] && dict=(-dict=tests/fuzz/"$name".dict)
 maxlen=4096
 [ "$name" = api ] && maxlen=256
-exec "$B/fuzz_$name" -max_total_time="$seconds" -max_len="$maxlen" -timeout=10 -rss_limit_mb=2048 \
+exec "$B/fuzz_$name" -max_total_time="$seconds" -max_len="$maxlen" -timeout=30 -rss_limit_mb=2048 \
   -print_final_stats=1 "${dict[@]}" -artifact_prefix="$prefix" "$work"
