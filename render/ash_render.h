@@ -186,7 +186,9 @@ ASHRDEF ashr_result ashr_set_light(ashr_renderer *r, int index, const float dir[
 
 /* ---- frames ---- */
 
-/* Makes the renderer's context current, clears colour and depth, loads camera and lights. */
+/* Makes the renderer's context current, clears colour and depth, loads camera and lights.
+   Inside a frame (no ashr_end_frame since the last begin) it starts the frame again: what
+   was drawn is discarded, so a caller that gave up on a frame after a failed draw can go on. */
 ASHRDEF ashr_result ashr_begin_frame(ashr_renderer *r);
 
 /* Draws an ash_mesh with its smooth per-vertex normals, front and back in the material's two
@@ -775,6 +777,10 @@ static ashr_result ashr__check_draw(ashr_renderer *r, const void *pos, int nvert
         if (idx[k] >= (uint32_t)nverts)
             return ashr__fail(r, ASHR_ERR_RANGE, "index %u of triangle %d is >= vertex count %d",
                               (unsigned)idx[k], k / 3, nverts);
+    /* a NaN or infinite vertex would be drawn as garbage, or not at all, without a word */
+    for (k = 0; ntris > 0 && k < nverts; k++)
+        if (!ashr__finite3((const float *)pos + 3 * (size_t)k))
+            return ashr__fail(r, ASHR_ERR_RANGE, "vertex %d is not finite", k);
     return ASHR_OK;
 }
 
@@ -948,6 +954,8 @@ ASHRDEF ashr_result ashr_draw_box(ashr_renderer *r, const float centre[3], const
     if (!r || !centre || !half || !rgb) return ASHR_ERR_NULL;
     if ((res = ashr__check_shape(r, rgb, centre, half)) != ASHR_OK) return res;
     if (!rot) rot = id;
+    if (!ashr__finite3(rot) || !ashr__finite3(rot + 3) || !ashr__finite3(rot + 6) || half[0] < 0 || half[1] < 0 || half[2] < 0)
+        return ashr__fail(r, ASHR_ERR_RANGE, "ashr_draw_box: rotation not finite or a half extent negative");
     if ((res = ashr__reserve(r, 24, 36)) != ASHR_OK) return res;
     for (face = 0; face < 6; face++) {
         /* face normal +-axis a; tangents b, c with b x c = normal, so corners run counter-

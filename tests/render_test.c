@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <math.h>
+#include <limits.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -476,6 +477,244 @@ static void test_draw_errors(void)
     free_sheet(&f);
 }
 
+/* Every draw and setting call fed NULL, NaN, infinities, negative and huge values, and calls
+   out of order: each is refused with its code, and the frame drawn around the refused calls is
+   exactly the frame drawn without them (the renderer's state did not change). */
+static void test_bad_input_keeps_the_frame(void)
+{
+    static const float e[3] = {0.5f, -1.5f, 1.5f}, t[3] = {0.5f, 0.5f, 0}, up[3] = {0, 0, 1}, rgb[3] = {0.3f, 0.6f, 0.9f};
+    static const float c[3] = {0.5f, 0.5f, 0.1f}, half[3] = {0.1f, 0.1f, 0.1f}, ax[3] = {0, 0, 1};
+    static const float tri[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    static const uint32_t idx[3] = {0, 1, 2};
+    const float nanf_ = (float)NAN, inf = (float)INFINITY;
+    float bad3[3][3], badrot[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, badtri[9], corners[12];
+    sheet_fx f;
+    ashr_renderer *r = make_renderer(48, 32, 1);
+    uint8_t *ref = (uint8_t *)malloc(48 * 32 * 4);
+    ash_mesh bm;
+    ashr_material mat;
+    int pass, k, tried = 0;
+    CHECK(r && ref && make_sheet(&f, 4, 1));
+    for (k = 0; k < 3; k++) { bad3[0][k] = bad3[1][k] = bad3[2][k] = 0.2f; }
+    bad3[0][1] = nanf_; bad3[1][2] = inf; bad3[2][0] = -inf;
+    for (pass = 0; pass < 2; pass++) {
+#define REFUSED(call, code) do { if (pass) { ashr_result r_ = (call); CHECK_MSG(r_ == (code), "%s: %s, expected %s", #call, \
+        ashr_result_string(r_), ashr_result_string(code)); tried++; } } while (0)
+        /* before the frame: camera and lights (they take effect at begin_frame) */
+        CHECK_OK(ashr_set_camera(r, e, t, up, 40, 0.1f, 10));
+        for (k = 0; k < 3; k++) {
+            REFUSED(ashr_set_camera(r, bad3[k], t, up, 40, 0.1f, 10), ASHR_ERR_RANGE);
+            REFUSED(ashr_set_camera(r, e, bad3[k], up, 40, 0.1f, 10), ASHR_ERR_RANGE);
+            REFUSED(ashr_set_camera(r, e, t, bad3[k], 40, 0.1f, 10), ASHR_ERR_RANGE);
+            REFUSED(ashr_set_light(r, ASHR_LIGHT_KEY, bad3[k], rgb), ASHR_ERR_RANGE);
+            REFUSED(ashr_set_light(r, ASHR_LIGHT_FILL, up, bad3[k]), ASHR_ERR_RANGE);
+            REFUSED(ashr_set_light(r, ASHR_LIGHT_AMBIENT, NULL, bad3[k]), ASHR_ERR_RANGE);
+        }
+        REFUSED(ashr_set_camera(NULL, e, t, up, 40, 0.1f, 10), ASHR_ERR_NULL);
+        REFUSED(ashr_set_camera(r, NULL, t, up, 40, 0.1f, 10), ASHR_ERR_NULL);
+        REFUSED(ashr_set_camera(r, e, NULL, up, 40, 0.1f, 10), ASHR_ERR_NULL);
+        REFUSED(ashr_set_camera(r, e, t, NULL, 40, 0.1f, 10), ASHR_ERR_NULL);
+        REFUSED(ashr_set_camera(r, e, t, up, nanf_, 0.1f, 10), ASHR_ERR_RANGE);
+        REFUSED(ashr_set_camera(r, e, t, up, inf, 0.1f, 10), ASHR_ERR_RANGE);
+        REFUSED(ashr_set_camera(r, e, t, up, -40, 0.1f, 10), ASHR_ERR_RANGE);
+        REFUSED(ashr_set_camera(r, e, t, up, 40, -0.1f, 10), ASHR_ERR_RANGE);
+        REFUSED(ashr_set_camera(r, e, t, up, 40, 0.1f, 0.05f), ASHR_ERR_RANGE);
+        REFUSED(ashr_set_camera(r, e, t, up, 40, 0.1f, inf), ASHR_ERR_RANGE);
+        REFUSED(ashr_set_camera(r, e, t, up, 40, 1e-30f, 1e30f), ASHR_OK); /* huge but valid */
+        if (pass) CHECK_OK(ashr_set_camera(r, e, t, up, 40, 0.1f, 10));
+        REFUSED(ashr_set_light(NULL, ASHR_LIGHT_KEY, up, rgb), ASHR_ERR_NULL);
+        REFUSED(ashr_set_light(r, ASHR_LIGHT_KEY, NULL, rgb), ASHR_ERR_NULL);
+        REFUSED(ashr_set_light(r, ASHR_LIGHT_KEY, up, NULL), ASHR_ERR_NULL);
+        REFUSED(ashr_set_light(r, -1, up, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_set_light(r, 1000000, up, rgb), ASHR_ERR_RANGE);
+        /* drawing outside a frame */
+        REFUSED(ashr_end_frame(r), ASHR_ERR_STATE);
+        REFUSED(ashr_draw_triangles(r, tri, 3, idx, 1, rgb), ASHR_ERR_STATE);
+        REFUSED(ashr_draw_box(r, c, half, NULL, rgb), ASHR_ERR_STATE);
+        REFUSED(ashr_draw_sphere(r, c, 0.1f, 8, rgb), ASHR_ERR_STATE);
+        REFUSED(ashr_draw_cylinder(r, c, ax, 0.1f, 0.2f, 8, rgb), ASHR_ERR_STATE);
+        REFUSED(ashr_draw_capsule(r, c, t, 0.1f, 8, rgb), ASHR_ERR_STATE);
+        REFUSED(ashr_begin_frame(NULL), ASHR_ERR_NULL);
+        if (pass) { /* begin inside a frame starts it again: what was drawn is gone */
+            static const float big[3] = {0.6f, 0.6f, 0.6f};
+            CHECK_OK(ashr_begin_frame(r));
+            CHECK_OK(ashr_draw_box(r, t, big, NULL, rgb));
+        }
+        CHECK_OK(ashr_begin_frame(r));
+        CHECK_OK(ashr_draw_sheet(r, &f.m, NULL));
+        /* inside the frame */
+        REFUSED(ashr_draw_sheet(NULL, &f.m, NULL), ASHR_ERR_NULL);
+        bm = f.m; bm.vertex_count = -1;
+        REFUSED(ashr_draw_sheet(r, &bm, NULL), ASHR_ERR_RANGE);
+        bm = f.m; bm.triangle_count = -5;
+        REFUSED(ashr_draw_sheet(r, &bm, NULL), ASHR_ERR_RANGE);
+        bm = f.m; bm.triangle_count = INT_MAX;
+        REFUSED(ashr_draw_sheet(r, &bm, NULL), ASHR_ERR_RANGE);
+        bm = f.m; bm.vertex_count = 2;
+        REFUSED(ashr_draw_sheet(r, &bm, NULL), ASHR_ERR_RANGE); /* indices past the vertices */
+        bm = f.m; bm.positions = NULL;
+        REFUSED(ashr_draw_sheet(r, &bm, NULL), ASHR_ERR_NULL);
+        bm = f.m; bm.indices = NULL;
+        REFUSED(ashr_draw_sheet(r, &bm, NULL), ASHR_ERR_NULL);
+        bm = f.m; bm.normals = NULL;
+        REFUSED(ashr_draw_sheet(r, &bm, NULL), ASHR_ERR_NULL);
+        mat = ashr_material_default(); mat.specular = -0.5f;
+        REFUSED(ashr_draw_sheet(r, &f.m, &mat), ASHR_ERR_RANGE);
+        mat = ashr_material_default(); mat.shininess = inf;
+        REFUSED(ashr_draw_sheet(r, &f.m, &mat), ASHR_ERR_RANGE);
+        mat = ashr_material_default(); mat.wire_rgb[0] = -inf;
+        REFUSED(ashr_draw_sheet(r, &f.m, &mat), ASHR_ERR_RANGE);
+        memcpy(badtri, tri, sizeof tri); badtri[4] = nanf_;
+        REFUSED(ashr_draw_triangles(r, badtri, 3, idx, 1, rgb), ASHR_ERR_RANGE);
+        badtri[4] = inf;
+        REFUSED(ashr_draw_triangles(r, badtri, 3, idx, 1, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_draw_triangles(NULL, tri, 3, idx, 1, rgb), ASHR_ERR_NULL);
+        REFUSED(ashr_draw_triangles(r, NULL, 3, idx, 1, rgb), ASHR_ERR_NULL);
+        REFUSED(ashr_draw_triangles(r, tri, 3, NULL, 1, rgb), ASHR_ERR_NULL);
+        REFUSED(ashr_draw_triangles(r, tri, 3, idx, 1, NULL), ASHR_ERR_NULL);
+        REFUSED(ashr_draw_triangles(r, tri, -3, idx, 1, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_draw_triangles(r, tri, 3, idx, INT_MAX, rgb), ASHR_ERR_RANGE);
+        for (k = 0; k < 3; k++) {
+            REFUSED(ashr_draw_triangles(r, tri, 3, idx, 1, bad3[k]), ASHR_ERR_RANGE);
+            REFUSED(ashr_draw_box(r, bad3[k], half, NULL, rgb), ASHR_ERR_RANGE);
+            REFUSED(ashr_draw_box(r, c, bad3[k], NULL, rgb), ASHR_ERR_RANGE);
+            REFUSED(ashr_draw_box(r, c, half, NULL, bad3[k]), ASHR_ERR_RANGE);
+            REFUSED(ashr_draw_sphere(r, bad3[k], 0.1f, 8, rgb), ASHR_ERR_RANGE);
+            REFUSED(ashr_draw_cylinder(r, bad3[k], ax, 0.1f, 0.2f, 8, rgb), ASHR_ERR_RANGE);
+            REFUSED(ashr_draw_cylinder(r, c, bad3[k], 0.1f, 0.2f, 8, rgb), ASHR_ERR_RANGE);
+            REFUSED(ashr_draw_capsule(r, bad3[k], t, 0.1f, 8, rgb), ASHR_ERR_RANGE);
+            REFUSED(ashr_draw_capsule(r, c, bad3[k], 0.1f, 8, rgb), ASHR_ERR_RANGE);
+        }
+        badrot[4] = nanf_;
+        REFUSED(ashr_draw_box(r, c, half, badrot, rgb), ASHR_ERR_RANGE);
+        badrot[4] = 1;
+        {
+            float neg[3] = {0.1f, -0.1f, 0.1f};
+            REFUSED(ashr_draw_box(r, c, neg, NULL, rgb), ASHR_ERR_RANGE);
+        }
+        REFUSED(ashr_draw_box(NULL, c, half, NULL, rgb), ASHR_ERR_NULL);
+        REFUSED(ashr_draw_box(r, NULL, half, NULL, rgb), ASHR_ERR_NULL);
+        REFUSED(ashr_draw_box(r, c, NULL, NULL, rgb), ASHR_ERR_NULL);
+        REFUSED(ashr_draw_sphere(r, c, nanf_, 8, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_draw_sphere(r, c, inf, 8, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_draw_sphere(r, c, 0, 8, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_draw_sphere(r, c, 0.1f, 257, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_draw_sphere(r, c, 0.1f, INT_MAX, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_draw_sphere(r, c, 0.1f, -8, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_draw_sphere(NULL, c, 0.1f, 8, rgb), ASHR_ERR_NULL);
+        REFUSED(ashr_draw_sphere(r, NULL, 0.1f, 8, rgb), ASHR_ERR_NULL);
+        REFUSED(ashr_draw_sphere(r, c, 0.1f, 8, NULL), ASHR_ERR_NULL);
+        REFUSED(ashr_draw_cylinder(r, c, ax, 0.1f, nanf_, 8, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_draw_cylinder(r, c, ax, 0.1f, -inf, 8, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_draw_cylinder(r, c, ax, 0.1f, -0.2f, 8, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_draw_cylinder(r, c, ax, -0.1f, 0.2f, 8, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_draw_cylinder(r, c, ax, 0.1f, 0.2f, 2, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_draw_cylinder(NULL, c, ax, 0.1f, 0.2f, 8, rgb), ASHR_ERR_NULL);
+        REFUSED(ashr_draw_cylinder(r, c, NULL, 0.1f, 0.2f, 8, rgb), ASHR_ERR_NULL);
+        REFUSED(ashr_draw_capsule(r, c, t, -inf, 8, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_draw_capsule(r, c, c, 0.1f, 8, rgb), ASHR_ERR_RANGE); /* a == b */
+        REFUSED(ashr_draw_capsule(NULL, c, t, 0.1f, 8, rgb), ASHR_ERR_NULL);
+        REFUSED(ashr_draw_capsule(r, c, NULL, 0.1f, 8, rgb), ASHR_ERR_NULL);
+        for (k = 0; k < 12; k++) corners[k] = (float)(k % 3 == 2 ? 0 : (k / 3) % 2);
+        corners[7] = nanf_;
+        REFUSED(ashr_draw_plane(r, corners, rgb), ASHR_ERR_RANGE);
+        REFUSED(ashr_draw_plane(r, NULL, rgb), ASHR_ERR_NULL);
+        REFUSED(ashr_draw_plane(NULL, corners, rgb), ASHR_ERR_NULL);
+        CHECK_OK(ashr_draw_box(r, c, half, NULL, rgb));
+        CHECK_OK(ashr_draw_sphere(r, t, 0.15f, 12, rgb));
+        REFUSED(ashr_end_frame(NULL), ASHR_ERR_NULL);
+        CHECK_OK(ashr_end_frame(r));
+        if (!pass) {
+            int drawn = 0;
+            memcpy(ref, ashr_pixels(r), 48 * 32 * 4);
+            for (k = 0; k < 48 * 32; k++) drawn += !is_bg(ref + 4 * k);
+            CHECK_MSG(drawn > 200, "only %d of 1536 pixels drawn: the reference frame shows nothing", drawn);
+        }
+        else CHECK_MSG(memcmp(ref, ashr_pixels(r), 48 * 32 * 4) == 0, "the frame around the refused calls differs");
+#undef REFUSED
+    }
+    CHECK(ashr_pixels(NULL) == NULL && ashr_samples(NULL) == 0);
+    CHECK(ashr_write_png(NULL, out_path("x.png")) == ASHR_ERR_NULL);
+    CHECK(ashr_write_png(r, NULL) == ASHR_ERR_NULL);
+    CHECK(ashr_write_png(r, "/nonexistent-dir/x.png") == ASHR_ERR_IO);
+    tried += 3;
+    printf("  note %d bad renderer calls refused with their codes; the frame is bit-identical\n", tried);
+    free(ref);
+    ashr_destroy(r);
+    free_sheet(&f);
+}
+
+/* The functions without GL: images, maps, grids, exports, video; NULL, bad sizes, bad files. */
+static void test_bad_input_images_and_exports(void)
+{
+    static uint8_t img[16 * 16 * 4];
+    const uint8_t *imgs[2];
+    uint8_t *back = NULL, lv[4] = {0, 1, 2, 1}, out[64 * 48 * 4];
+    int w = 0, h = 0, rect[4], tried = 0;
+    sheet_fx f;
+    ash_mesh bm;
+    ashr_video *v = NULL;
+    const char *junk = out_path("junk.png");
+    FILE *fp;
+    CHECK(make_sheet(&f, 3, 0));
+    imgs[0] = imgs[1] = img;
+#define REFUSED(call, code) do { ashr_result r_ = (call); CHECK_MSG(r_ == (code), "%s: %s, expected %s", #call, \
+        ashr_result_string(r_), ashr_result_string(code)); tried++; } while (0)
+    REFUSED(ashr_png_write(NULL, img, 16, 16, 64), ASHR_ERR_NULL);
+    REFUSED(ashr_png_write(out_path("a.png"), NULL, 16, 16, 64), ASHR_ERR_NULL);
+    REFUSED(ashr_png_write(out_path("a.png"), img, 0, 16, 64), ASHR_ERR_RANGE);
+    REFUSED(ashr_png_write(out_path("a.png"), img, 16, -1, 64), ASHR_ERR_RANGE);
+    REFUSED(ashr_png_write(out_path("a.png"), img, 16, 16, 63), ASHR_ERR_RANGE); /* stride < 4 w */
+    REFUSED(ashr_png_write(out_path("a.png"), img, INT_MAX, INT_MAX, INT_MAX), ASHR_ERR_RANGE);
+    REFUSED(ashr_png_write("/nonexistent-dir/a.png", img, 16, 16, 64), ASHR_ERR_IO);
+    REFUSED(ashr_png_read(NULL, &back, &w, &h, NULL), ASHR_ERR_NULL);
+    REFUSED(ashr_png_read(junk, NULL, &w, &h, NULL), ASHR_ERR_NULL);
+    REFUSED(ashr_png_read("/nonexistent-dir/a.png", &back, &w, &h, NULL), ASHR_ERR_IO);
+    fp = fopen(junk, "wb");
+    CHECK(fp != NULL);
+    fputs("\x89PNG\r\n\x1a\n this is not really a PNG", fp);
+    fclose(fp);
+    REFUSED(ashr_png_read(junk, &back, &w, &h, NULL), ASHR_ERR_PNG);
+    CHECK(back == NULL);
+    ashr_png_free(NULL, 0, 0, NULL);
+    REFUSED(ashr_refinement_map_rect(0, 2, 64, 48, 1, rect), ASHR_ERR_RANGE);
+    REFUSED(ashr_refinement_map_rect(2, 2, 2, 2, 1, rect), ASHR_ERR_RANGE);
+    REFUSED(ashr_refinement_map(NULL, 2, 2, NULL, 0, 2, 64, 48, out, 0), ASHR_ERR_NULL);
+    REFUSED(ashr_refinement_map(lv, 2, 2, NULL, 0, 2, 64, 48, NULL, 0), ASHR_ERR_NULL);
+    REFUSED(ashr_refinement_map(lv, 2, 2, NULL, 3, 2, 64, 48, out, 0), ASHR_ERR_NULL); /* springs NULL, count 3 */
+    REFUSED(ashr_refinement_map(lv, -2, 2, NULL, 0, 2, 64, 48, out, 0), ASHR_ERR_RANGE);
+    REFUSED(ashr_refinement_map(lv, 2, 2, NULL, 0, 11, 64, 48, out, 0), ASHR_ERR_RANGE);
+    REFUSED(ashr_refinement_map(lv, 2, 2, NULL, 0, -1, 64, 48, out, 0), ASHR_ERR_RANGE);
+    REFUSED(ashr_refinement_map(lv, 2, 2, NULL, 0, 2, 0, 48, out, 0), ASHR_ERR_RANGE);
+    REFUSED(ashr_compose_grid(NULL, 2, 16, 16, 2, out), ASHR_ERR_NULL);
+    REFUSED(ashr_compose_grid(imgs, 2, 16, 16, 2, NULL), ASHR_ERR_NULL);
+    REFUSED(ashr_compose_grid(imgs, 0, 16, 16, 2, out), ASHR_ERR_RANGE);
+    REFUSED(ashr_compose_grid(imgs, 2, 16, 16, 0, out), ASHR_ERR_RANGE);
+    REFUSED(ashr_compose_grid(imgs, 2, -16, 16, 2, out), ASHR_ERR_RANGE);
+    REFUSED(ashr_write_obj(NULL, &f.m), ASHR_ERR_NULL);
+    REFUSED(ashr_write_obj(out_path("a.obj"), NULL), ASHR_ERR_NULL);
+    REFUSED(ashr_write_ply(NULL, &f.m), ASHR_ERR_NULL);
+    REFUSED(ashr_write_ply(out_path("a.ply"), NULL), ASHR_ERR_NULL);
+    bm = f.m; bm.vertex_count = -1;
+    REFUSED(ashr_write_obj(out_path("a.obj"), &bm), ASHR_ERR_RANGE);
+    REFUSED(ashr_write_ply(out_path("a.ply"), &bm), ASHR_ERR_RANGE);
+    bm = f.m; bm.vertex_count = 2; /* indices past the vertices */
+    REFUSED(ashr_write_obj(out_path("a.obj"), &bm), ASHR_ERR_RANGE);
+    REFUSED(ashr_write_ply(out_path("a.ply"), &bm), ASHR_ERR_RANGE);
+    REFUSED(ashr_write_obj("/nonexistent-dir/a.obj", &f.m), ASHR_ERR_IO);
+    REFUSED(ashr_write_ply("/nonexistent-dir/a.ply", &f.m), ASHR_ERR_IO);
+    REFUSED(ashr_video_open(NULL, 16, 16, 30, NULL, &v), ASHR_ERR_NULL);
+    REFUSED(ashr_video_open(out_path("a.mp4"), 16, 16, 30, NULL, NULL), ASHR_ERR_NULL);
+    REFUSED(ashr_video_open(out_path("a.mp4"), 0, 16, 30, NULL, &v), ASHR_ERR_RANGE);
+    REFUSED(ashr_video_open(out_path("a.mp4"), 16, 16, 0, NULL, &v), ASHR_ERR_RANGE);
+    REFUSED(ashr_video_open(out_path("a.mp4"), 16, 16, -30, NULL, &v), ASHR_ERR_RANGE);
+    CHECK(v == NULL);
+    REFUSED(ashr_video_write(NULL, img), ASHR_ERR_NULL);
+#undef REFUSED
+    printf("  note %d bad image, export and video calls refused with their codes\n", tried);
+    free_sheet(&f);
+}
+
 /* Two renderers, interleaved: each keeps its own context, buffer and clear colour. */
 static void test_two_renderers(void)
 {
@@ -833,6 +1072,7 @@ static void test_timing(void)
 #define TESTS(X) X(test_result_strings) X(test_create_errors) X(test_context_failure) \
     X(test_flat_sheet_region) X(test_front_back) X(test_orientation) X(test_msaa_edges) \
     X(test_refined_sheet_no_holes) X(test_wireframe) X(test_scenery_helpers) X(test_draw_errors) \
+    X(test_bad_input_keeps_the_frame) X(test_bad_input_images_and_exports) \
     X(test_two_renderers) X(test_allocator) X(test_png_roundtrip) X(test_obj_export) \
     X(test_ply_export) X(test_level_palette) X(test_refinement_map) X(test_compose_grid) \
     X(test_video) X(test_timing)
