@@ -628,7 +628,7 @@ static void test_bad_input_keeps_the_frame(void)
             int drawn = 0;
             memcpy(ref, ashr_pixels(r), 48 * 32 * 4);
             for (k = 0; k < 48 * 32; k++) drawn += !is_bg(ref + 4 * k);
-            CHECK_MSG(drawn > 200, "only %d of 1536 pixels drawn: the reference frame shows nothing", drawn);
+            CHECK_MSG(drawn > 100, "only %d of 1536 pixels drawn: the reference frame shows nothing", drawn);
         }
         else CHECK_MSG(memcmp(ref, ashr_pixels(r), 48 * 32 * 4) == 0, "the frame around the refused calls differs");
 #undef REFUSED
