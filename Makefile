@@ -1,4 +1,4 @@
-# adaptive_sheet: make test | make figures | make bench | make install | make fuzz
+# adaptive_sheet: make test | make figures | make run SCENE=... | make bench | make install | make fuzz
 CC      ?= cc
 CXX     ?= c++
 PREFIX  ?= /usr/local
@@ -103,6 +103,15 @@ fuzz: $(foreach n,$(FUZZ_NAMES),$(BUILD)/fuzz_$(n))
 
 # Scene files, the runner and the figure tool (tools/).
 -include tools/tools.mk
+
+# make run SCENE=FILE [ARGS="--set sheet.nx=20"]: one scene file rendered into out/NAME/ (the
+# README's scene example).
+SCENE ?= examples/quickstart.ini
+.PHONY: run run-scene
+run: deps
+	@$(MAKE) --no-print-directory run-scene
+run-scene: $(BUILD)/ash_run
+	$(BUILD)/ash_run $(SCENE) $(ARGS)
 
 # The README's main command: the paper's figures into figures/.
 figures: deps

@@ -50,6 +50,7 @@ done
 check "renderer compiles and runs as C++" "$B/render_cpp_check"
 count_runner "renderer tests" "$B/render_test"
 count_runner "scene files, runner and malformed-file errors" "$B/scene_test"
+check "README's scene file is examples/quickstart.ini byte for byte, and it renders" bash tests/check_readme_scene.sh "$B"
 [ -f tests/run_extra.sh ] && . tests/run_extra.sh
 echo "$passed passed, $failed failed"
 [ "$failed" = 0 ]
