@@ -86,8 +86,8 @@ $(BUILD)/run_tests_san: tests/runner.c tests/impl.c $(TEST_SRC) adaptive_sheet.h
 FUZZ_SECONDS ?= 600
 CLANG ?= clang-14
 FUZZ_NAMES = api scene obj
-FUZZ_CFLAGS_api =
-FUZZ_LIBS_api = $(LDLIBS)
+FUZZ_CFLAGS_api = -DASH_USE_CCD
+FUZZ_LIBS_api = -lccd $(LDLIBS)
 FUZZ_CFLAGS_scene = -DASH_USE_CCD
 FUZZ_LIBS_scene = -linih -lccd $(LDLIBS)
 FUZZ_CFLAGS_obj = -DASH_USE_CCD

@@ -71,10 +71,17 @@ static void one_op(ash_sheet *s, cursor *c, int *steps)
     case 6: {
         ash_shape sh;
         ash_body_desc b = ash_body_desc_default();
+        double pts[12];
+        int k;
         memset(&sh, 0, sizeof sh);
-        sh.type = (ash_shape_type)(take(c) % 5);
+        sh.type = (ash_shape_type)(take(c) % 6);
         sh.radius = take_value(c, 0.3); sh.half_height = take_value(c, 0.3);
         sh.half_extents[0] = sh.half_extents[1] = sh.half_extents[2] = take_value(c, 0.3);
+        if (sh.type == ASH_SHAPE_HULL) { /* a tetrahedron of any size, hostile ones included */
+            double scale = take_value(c, 0.3);
+            for (k = 0; k < 12; k++) pts[k] = (k % 3 == k / 3 ? scale : 0) - (k >= 9 ? scale : 0);
+            sh.points = pts; sh.point_count = 4;
+        }
         b.shapes = &sh; b.shape_count = 1;
         b.position[2] = take_value(c, 1) - 0.5;
         r = ash_add_body(s, &b, NULL);
