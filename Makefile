@@ -93,8 +93,11 @@ FUZZ_LIBS_scene = -linih -lccd $(LDLIBS)
 FUZZ_CFLAGS_obj = -DASH_USE_CCD
 FUZZ_LIBS_obj = -linih -lccd $(LDLIBS)
 FUZZ_DEPS = adaptive_sheet.h tools/ash_scene.h tests/fuzz/fuzz_main.h
+# gcc's -fsanitize=undefined leaves out float-cast-overflow, which clang's includes: added, so
+# that what libFuzzer found replays here too.
+FUZZ_SAN = $(SAN) -fsanitize=float-cast-overflow
 $(BUILD)/fuzz_%_replay: tests/fuzz/fuzz_%.c $(FUZZ_DEPS) | $(BUILD)
-	$(CC) -std=gnu99 -Wall -Wextra -Werror -ffp-contract=off -I. -O1 -g $(SAN) -DASH_FUZZ_MAIN $(FUZZ_CFLAGS_$*) $< -o $@ $(FUZZ_LIBS_$*)
+	$(CC) -std=gnu99 -Wall -Wextra -Werror -ffp-contract=off -I. -O1 -g $(FUZZ_SAN) -DASH_FUZZ_MAIN $(FUZZ_CFLAGS_$*) $< -o $@ $(FUZZ_LIBS_$*)
 $(BUILD)/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_DEPS) | $(BUILD)
 	$(CLANG) -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all -I. $(FUZZ_CFLAGS_$*) $< -o $@ $(FUZZ_LIBS_$*)
 

@@ -2757,8 +2757,10 @@ static int ash__shape_features(const ash__shape *sh, double spacing, double *f, 
             ash__feat_push(f, &n, p, p);
         }
         for (e = 0; e < 12; e++) { /* 4 edges along each axis; only thin edges can slip between particles */
-            int ax = e / 4, a1 = (ax + 1) % 3, a2 = (ax + 2) % 3, steps = (int)(2 * sh->he[ax] / spacing);
+            int ax = e / 4, a1 = (ax + 1) % 3, a2 = (ax + 2) % 3, steps;
+            double along = 2 * sh->he[ax] / spacing; /* a huge box must not overflow the int */
             if (sh->he[a1] > spacing && sh->he[a2] > spacing) continue;
+            steps = along < 1e6 ? (int)along : 1000000; /* the samples stop at cap anyway */
             for (m = 1; m < steps && n < cap; m++) {
                 double p[3], nr[3];
                 p[ax] = -sh->he[ax] + 2 * sh->he[ax] * m / steps;
@@ -2768,12 +2770,13 @@ static int ash__shape_features(const ash__shape *sh, double spacing, double *f, 
             }
         }
     } else if (sh->type == ASH_SHAPE_CYLINDER) {
-        int steps = (int)(2 * 3.14159265358979 * sh->r / spacing) + 4;
+        int steps = 0;
         for (e = -1; e <= 1; e += 2) {
             double p[3], nr[3];
             p[0] = 0; p[1] = 0; p[2] = e * sh->hh; nr[0] = 0; nr[1] = 0; nr[2] = e;
             if (n < cap) ash__feat_push(f, &n, p, nr);
             if (sh->r > spacing) continue; /* a wide cap: particles cannot pass its rim */
+            steps = (int)(2 * 3.14159265358979 * sh->r / spacing) + 4; /* r <= spacing: small */
             for (m = 0; m < steps && n < cap; m++) {
                 double a = 2 * 3.14159265358979 * m / steps;
                 p[0] = sh->r * cos(a); p[1] = sh->r * sin(a);
