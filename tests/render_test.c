@@ -715,6 +715,92 @@ static void test_bad_input_images_and_exports(void)
     free_sheet(&f);
 }
 
+/* Draws the frame of test_allocation_failure_everywhere; each draw's result into rs. */
+static void alloc_frame(ashr_renderer *r, const ash_mesh *m, ashr_result rs[7])
+{
+    static const float c[3] = {0.5f, 0.5f, 0.1f}, half[3] = {0.1f, 0.1f, 0.1f}, ax[3] = {0, 0, 1}, rgb[3] = {0.8f, 0.8f, 0.2f};
+    static const float tri[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    static const uint32_t idx[3] = {0, 1, 2};
+    rs[0] = ashr_draw_sheet(r, m, NULL);
+    rs[1] = ashr_draw_triangles(r, tri, 3, idx, 1, rgb);
+    rs[2] = ashr_draw_box(r, c, half, NULL, rgb);
+    rs[3] = ashr_draw_sphere(r, c, 0.2f, 64, rgb);    /* each bigger than the last: the */
+    rs[4] = ashr_draw_cylinder(r, c, ax, 0.05f, 0.3f, 128, rgb); /* scratch grows */
+    rs[5] = ashr_draw_capsule(r, c, tri + 3, 0.05f, 200, rgb);
+    rs[6] = ashr_draw_sphere(r, tri, 0.1f, 256, rgb);
+}
+
+/* Allocation failing at every allocation of a renderer's life: create, a frame with every kind
+   of draw, and reading a PNG back. Each failing call returns NOMEM, the renderer stays usable
+   (its next frame is the reference frame, bit for bit), and nothing is left allocated. */
+static void test_allocation_failure_everywhere(void)
+{
+    sheet_fx f;
+    uint8_t *ref = (uint8_t *)malloc(48 * 32 * 4), *img = NULL;
+    const char *png = out_path("alloc.png");
+    int n, k, done = 0, failures = 0, w, h;
+    ashr_result res, rs[7];
+    ashr_renderer *r = NULL;
+    ashr_desc d = ashr_desc_default();
+    counting cnt = {0, 0, -1};
+    CHECK(ref && make_sheet(&f, 4, 1));
+    d.width = 48; d.height = 32; d.samples = 1;
+    memcpy(d.background, BG, sizeof BG);
+    CHECK_OK(ashr_create(&d, &r)); /* the reference, with the default allocator */
+    CHECK_OK(ashr_begin_frame(r));
+    alloc_frame(r, &f.m, rs);
+    CHECK_OK(ashr_end_frame(r));
+    for (k = 0; k < 7; k++) CHECK_OK(rs[k]);
+    memcpy(ref, ashr_pixels(r), 48 * 32 * 4);
+    ashr_destroy(r);
+    d.allocator.alloc = c_alloc; d.allocator.free = c_free; d.allocator.user = &cnt;
+    for (n = 0; n < 1000 && !done; n++) {
+        int failed = 0;
+        r = NULL;
+        cnt.calls = 0; cnt.fail_at = n; cnt.live = 0;
+        res = ashr_create(&d, &r);
+        if (res != ASHR_OK) {
+            CHECK_MSG(res == ASHR_ERR_NOMEM && r == NULL && cnt.live == 0, "create failing at allocation %d: %s, %lu bytes live",
+                      n, ashr_result_string(res), (unsigned long)cnt.live);
+            failures++;
+            continue;
+        }
+        CHECK_OK(ashr_begin_frame(r));
+        alloc_frame(r, &f.m, rs);
+        CHECK_OK(ashr_end_frame(r));
+        for (k = 0; k < 7; k++) {
+            CHECK_MSG(rs[k] == ASHR_OK || rs[k] == ASHR_ERR_NOMEM, "draw %d: %s", k, ashr_result_string(rs[k]));
+            failed += rs[k] != ASHR_OK;
+        }
+        if (failed) failures++;
+        else done = 1;
+        cnt.fail_at = -1; /* memory is back: the whole frame again */
+        CHECK_OK(ashr_begin_frame(r));
+        alloc_frame(r, &f.m, rs);
+        CHECK_OK(ashr_end_frame(r));
+        for (k = 0; k < 7; k++) CHECK_OK(rs[k]);
+        CHECK_MSG(memcmp(ashr_pixels(r), ref, 48 * 32 * 4) == 0, "allocation %d failing: the next frame differs", n);
+        ashr_destroy(r);
+        CHECK_MSG(cnt.live == 0, "allocation %d failing: %lu bytes still live", n, (unsigned long)cnt.live);
+    }
+    CHECK_MSG(done, "never got through");
+    CHECK_OK(ashr_png_write(png, ref, 48, 32, 48 * 4)); /* read back, failing at each allocation */
+    for (k = 0; k < 100; k++) {
+        cnt.calls = 0; cnt.fail_at = k; cnt.live = 0;
+        res = ashr_png_read(png, &img, &w, &h, &d.allocator);
+        if (res == ASHR_OK) break;
+        CHECK_MSG(res == ASHR_ERR_NOMEM && img == NULL && cnt.live == 0, "png_read failing at allocation %d: %s", k, ashr_result_string(res));
+        failures++;
+    }
+    CHECK(res == ASHR_OK && w == 48 && h == 32 && memcmp(img, ref, 48 * 32 * 4) == 0);
+    ashr_png_free(img, w, h, &d.allocator);
+    CHECK(cnt.live == 0);
+    printf("  note %d injected allocation failures (%d in a renderer's create and frame, %d in a PNG read): each NOMEM, "
+           "no leak, the next frame bit-identical\n", failures, failures - k, k);
+    free(ref);
+    free_sheet(&f);
+}
+
 /* Two renderers, interleaved: each keeps its own context, buffer and clear colour. */
 static void test_two_renderers(void)
 {
@@ -1072,7 +1158,7 @@ static void test_timing(void)
 #define TESTS(X) X(test_result_strings) X(test_create_errors) X(test_context_failure) \
     X(test_flat_sheet_region) X(test_front_back) X(test_orientation) X(test_msaa_edges) \
     X(test_refined_sheet_no_holes) X(test_wireframe) X(test_scenery_helpers) X(test_draw_errors) \
-    X(test_bad_input_keeps_the_frame) X(test_bad_input_images_and_exports) \
+    X(test_bad_input_keeps_the_frame) X(test_bad_input_images_and_exports) X(test_allocation_failure_everywhere) \
     X(test_two_renderers) X(test_allocator) X(test_png_roundtrip) X(test_obj_export) \
     X(test_ply_export) X(test_level_palette) X(test_refinement_map) X(test_compose_grid) \
     X(test_video) X(test_timing)
