@@ -339,7 +339,8 @@ ASHDEF ash_result ash_set_point(ash_sheet *sheet, int k, const double pos[3], co
 /* Zero-copy view of the active points (see ash_view). */
 ASHDEF ash_view ash_get_view(const ash_sheet *sheet);
 
-/* Material coordinates (u, v) of the k-th point of a view. */
+/* Material coordinates (u, v) of the k-th point of a view; (0, 0) for a NULL view or a k
+   outside 0..count-1. */
 ASHDEF void ash_view_uv(const ash_view *view, int k, double *u, double *v);
 
 /* Statistics of the last step and totals (Table 1 rows and counts). */
