@@ -380,11 +380,14 @@ ASHDEF ash_result ash_refine_region(ash_sheet *sheet, double u0, double v0, doub
 ASHDEF ash_result ash_set_point(ash_sheet *sheet, int k, const double pos[3], const double vel[3]);
 
 /* ---- queries ---- */
+/* On a NULL sheet every query returns zero (an empty view, zeroed stats and desc, zero time,
+   mass, angle, penetration and hash) and writes zeros to its outputs: never a crash. */
 
 /* Zero-copy view of the active points (see ash_view). */
 ASHDEF ash_view ash_get_view(const ash_sheet *sheet);
 
-/* Material coordinates (u, v) of the k-th point of a view. */
+/* Material coordinates (u, v) of the k-th point of a view; (0, 0) for a NULL view or a k
+   outside 0..count-1. */
 ASHDEF void ash_view_uv(const ash_view *view, int k, double *u, double *v);
 
 /* Statistics of the last step and totals (Table 1 rows and counts). */
@@ -2060,6 +2063,11 @@ static double ash__ccd_hull(const ash__shape *h, const double x[3], double r, do
     ccd_real_t depth;
     ccd_vec3_t dir, pos;
     double len;
+    int k;
+    /* libccd squares coordinates: past about 1e150 they overflow and its EPA follows a NULL
+       pointer (a fuzzed hull of 1e200 m crashed). Nothing there is a contact to trust. */
+    for (k = 0; k < 3; k++)
+        if (!(fabs(h->box[k]) < 1e100 && fabs(h->box[3 + k]) < 1e100 && fabs(x[k]) < 1e100)) return 1e300;
     CCD_INIT(&ccd);
     ccd.support1 = ash__ccd_hull_support;
     ccd.support2 = ash__ccd_point_support;
@@ -2833,8 +2841,10 @@ static int ash__shape_features(const ash__shape *sh, double spacing, double *f, 
             ash__feat_push(f, &n, p, p);
         }
         for (e = 0; e < 12; e++) { /* 4 edges along each axis; only thin edges can slip between particles */
-            int ax = e / 4, a1 = (ax + 1) % 3, a2 = (ax + 2) % 3, steps = (int)(2 * sh->he[ax] / spacing);
+            int ax = e / 4, a1 = (ax + 1) % 3, a2 = (ax + 2) % 3, steps;
+            double along = 2 * sh->he[ax] / spacing; /* a huge box must not overflow the int */
             if (sh->he[a1] > spacing && sh->he[a2] > spacing) continue;
+            steps = along < 1e6 ? (int)along : 1000000; /* the samples stop at cap anyway */
             for (m = 1; m < steps && n < cap; m++) {
                 double p[3], nr[3];
                 p[ax] = -sh->he[ax] + 2 * sh->he[ax] * m / steps;
@@ -2844,12 +2854,13 @@ static int ash__shape_features(const ash__shape *sh, double spacing, double *f, 
             }
         }
     } else if (sh->type == ASH_SHAPE_CYLINDER) {
-        int steps = (int)(2 * 3.14159265358979 * sh->r / spacing) + 4;
+        int steps = 0;
         for (e = -1; e <= 1; e += 2) {
             double p[3], nr[3];
             p[0] = 0; p[1] = 0; p[2] = e * sh->hh; nr[0] = 0; nr[1] = 0; nr[2] = e;
             if (n < cap) ash__feat_push(f, &n, p, nr);
             if (sh->r > spacing) continue; /* a wide cap: particles cannot pass its rim */
+            steps = (int)(2 * 3.14159265358979 * sh->r / spacing) + 4; /* r <= spacing: small */
             for (m = 0; m < steps && n < cap; m++) {
                 double a = 2 * 3.14159265358979 * m / steps;
                 p[0] = sh->r * cos(a); p[1] = sh->r * sin(a);
@@ -2902,8 +2913,9 @@ static void ash__body_free(const ash_allocator *al, ash__body *b)
         ash__free(al, b->shapes[i].pts, sizeof(double) * 3 * (size_t)b->shapes[i].npts);
         ash__free(al, b->shapes[i].faces, sizeof(uint32_t) * 3 * (size_t)b->shapes[i].nfaces);
     }
-    ash__free(al, b->shapes, sizeof(ash__shape) * (size_t)b->nshapes);
-    ash__free(al, b->feat, sizeof(double) * 6 * (size_t)b->nfeat);
+    /* the sizes they were allocated with: at least one element each */
+    ash__free(al, b->shapes, sizeof(ash__shape) * (size_t)(b->nshapes ? b->nshapes : 1));
+    ash__free(al, b->feat, sizeof(double) * 6 * (size_t)(b->nfeat ? b->nfeat : 1));
 }
 
 static ash_result ash__copy_shapes(ash_sheet *s, ash__body *b, const ash_body_desc *d)
@@ -2912,13 +2924,13 @@ static ash_result ash__copy_shapes(ash_sheet *s, ash__body *b, const ash_body_de
     b->shapes = (ash__shape *)ash__alloc(&s->al, sizeof(ash__shape) * (size_t)(d->shape_count ? d->shape_count : 1));
     if (!b->shapes) return ASH_ERR_NOMEM;
     memset(b->shapes, 0, sizeof(ash__shape) * (size_t)(d->shape_count ? d->shape_count : 1));
+    b->nshapes = d->shape_count; /* all of them, zeroed: a failure below frees what is there */
     for (i = 0; i < d->shape_count; i++) {
         const ash_shape *in = &d->shapes[i];
         ash__shape *sh = &b->shapes[i];
         sh->type = in->type; sh->r = in->radius; sh->hh = in->half_height;
         for (k = 0; k < 3; k++) { sh->c[k] = in->center[k]; sh->he[k] = in->half_extents[k]; }
         for (k = 0; k < 9; k++) sh->R[k] = ash__rotation_is_zero(in->rotation) ? (k % 4 == 0) : in->rotation[k];
-        b->nshapes = i + 1;
         if (in->type != ASH_SHAPE_HULL) continue;
         sh->pts = (double *)ash__alloc(&s->al, sizeof(double) * 3 * (size_t)in->point_count);
         if (!sh->pts) return ASH_ERR_NOMEM;
@@ -3003,9 +3015,12 @@ ASHDEF ash_result ash_get_body(const ash_sheet *s, int id, double pos[3], double
 
 ASHDEF double ash_max_penetration(const ash_sheet *s)
 {
-    const ash__buf *b = &s->g.buf[s->cur];
-    double worst = 0, th = s->desc.thickness;
+    const ash__buf *b;
+    double worst = 0, th;
     int k, q, m;
+    if (!s) return 0.0;
+    b = &s->g.buf[s->cur];
+    th = s->desc.thickness;
     for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
         size_t i = (size_t)s->g.active[k];
         double x[3], n[3];
@@ -4001,7 +4016,10 @@ ASHDEF ash_result ash_set_point(ash_sheet *s, int k, const double pos[3], const 
 ASHDEF ash_view ash_get_view(const ash_sheet *s)
 {
     ash_view v;
-    const ash__buf *b = &s->g.buf[s->cur];
+    const ash__buf *b;
+    memset(&v, 0, sizeof v);
+    if (!s) return v;
+    b = &s->g.buf[s->cur];
     v.count = s->level_start[ASH_MAX_LEVEL + 1];
     v.index = s->g.active;
     v.x = b->x; v.y = b->y; v.z = b->z; v.vx = b->vx; v.vy = b->vy; v.vz = b->vz;
@@ -4013,14 +4031,28 @@ ASHDEF ash_view ash_get_view(const ash_sheet *s)
 
 ASHDEF void ash_view_uv(const ash_view *view, int k, double *u, double *v)
 {
-    int idx = view->index[k];
+    int idx;
+    if (!view || !u || !v || k < 0 || k >= view->count || !view->index) { if (u) *u = 0; if (v) *v = 0; return; }
+    idx = view->index[k];
     *u = (double)(idx % view->stride - view->pad) / (double)(view->core_w - 1);
     *v = (double)(idx / view->stride - view->pad) / (double)(view->core_h - 1);
 }
 
-ASHDEF ash_stats ash_get_stats(const ash_sheet *s) { return s->stats; }
-ASHDEF double ash_time(const ash_sheet *s) { return s->time; }
-ASHDEF ash_desc ash_get_desc(const ash_sheet *s) { return s->desc; }
+ASHDEF ash_stats ash_get_stats(const ash_sheet *s)
+{
+    ash_stats z;
+    if (s) return s->stats;
+    memset(&z, 0, sizeof z);
+    return z;
+}
+ASHDEF double ash_time(const ash_sheet *s) { return s ? s->time : 0.0; }
+ASHDEF ash_desc ash_get_desc(const ash_sheet *s)
+{
+    ash_desc z;
+    if (s) return s->desc;
+    memset(&z, 0, sizeof z);
+    return z;
+}
 
 /* The leaf cell of level <= room that holds lattice-unit point (fi, fj). */
 static int ash__leaf_of(const ash_sheet *s, double fi, double fj, int *ci, int *cj)
@@ -4073,15 +4105,20 @@ ASHDEF double ash_total_mass(const ash_sheet *s)
 {
     long double m = 0;
     int k;
+    if (!s) return 0.0;
     for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) m += s->g.mass[s->g.active[k]];
     return (double)m;
 }
 
 ASHDEF void ash_momentum(const ash_sheet *s, double p[3])
 {
-    const ash__buf *b = &s->g.buf[s->cur];
+    const ash__buf *b;
     long double q[3] = {0, 0, 0};
     int k;
+    if (!p) return;
+    p[0] = p[1] = p[2] = 0;
+    if (!s) return;
+    b = &s->g.buf[s->cur];
     for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
         size_t i = (size_t)s->g.active[k];
         q[0] += (long double)s->g.mass[i] * b->vx[i];
@@ -4093,10 +4130,16 @@ ASHDEF void ash_momentum(const ash_sheet *s, double p[3])
 
 ASHDEF void ash_energy(const ash_sheet *s, double *kinetic, double *gravity, double *elastic)
 {
-    const ash__grid *g = &s->g;
-    const ash__buf *b = &g->buf[s->cur];
+    const ash__grid *g;
+    const ash__buf *b;
     long double ke = 0, pe = 0, ee = 0;
     int k, d;
+    if (kinetic) *kinetic = 0;
+    if (gravity) *gravity = 0;
+    if (elastic) *elastic = 0;
+    if (!s) return;
+    g = &s->g;
+    b = &g->buf[s->cur];
     for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
         size_t i = (size_t)g->active[k];
         int lev = g->level[i];
@@ -4123,6 +4166,7 @@ ASHDEF double ash_max_crease_angle(const ash_sheet *s)
 {
     double worst = 0;
     int k;
+    if (!s) return 0.0;
     for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
         size_t i = (size_t)s->g.active[k];
         double a = ash__crease_angle(s, &s->g.buf[s->cur], i, s->g.level[i]);
@@ -4141,10 +4185,13 @@ static uint64_t ash__fnv(uint64_t h, const void *p, size_t n)
 
 ASHDEF uint64_t ash_state_hash(const ash_sheet *s)
 {
-    const ash__grid *g = &s->g;
-    const ash__buf *b = &g->buf[s->cur];
+    const ash__grid *g;
+    const ash__buf *b;
     uint64_t h = 1469598103934665603ull;
     int k, c;
+    if (!s) return 0;
+    g = &s->g;
+    b = &g->buf[s->cur];
     for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
         size_t i = (size_t)g->active[k];
         int ii, jj, sh = ASH_MAX_LEVEL - g->room;
