@@ -9,8 +9,8 @@ BUILD   ?= build
 WARN    = -Wall -Wextra -Wpedantic -Werror
 CFLAGS  ?= -O2 -g
 CFLAGS  += -std=c99 $(WARN) -ffp-contract=off -I.
-TEST_DEFS = -DASH_USE_CCD
-TEST_LIBS = -lccd
+TEST_DEFS = -DASH_USE_CCD -DASH_USE_CHOLMOD
+TEST_LIBS = -lccd -lcholmod
 CXXFLAGS ?= -O2 -g
 CXXFLAGS += -std=c++11 $(WARN) -ffp-contract=off -I.
 LDLIBS  = -lm

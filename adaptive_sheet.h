@@ -632,6 +632,7 @@ struct ash_sheet {
     struct ash__body *bodies;
     int nbodies, bodies_cap;
     double feature_distance;
+    struct ash__implicit *implicit; /* implicit solver state (>>implicit), NULL until used */
     char err[256];
 };
 
@@ -3044,6 +3045,1285 @@ ASHDEF int ash_body_triangles(const ash_sheet *s, int id, int segments, float *t
     return o.n;
 }
 
+/* >>implicit --------------------------------------------------------------------------- */
+
+/* Backward Euler, linearised once per step (one Newton step, Baraff and Witkin 1998):
+       J dv = b,  J = M - h D - h^2 K,  b = h (f0 + h K v0),  v1 = v0 + dv,  x1 = x0 + h v1,
+   over the active masses that are not clamped (3 unknowns each), with K = df/dx and D = df/dv
+   of the model's own forces at the start of the step. desc.integrator = ASH_IMPLICIT_EULER.
+
+   How implicit steps meet the per-level sub-steps (issue 7, item 2): one step T is `substeps`
+   backward-Euler steps of h = T / substeps (0 means 1), each over every active point at once,
+   each spring with its own level's constants (k[l], c[l], rest[l] under the paper's rule; the
+   leaf spring's own rest length and dashpot under the consistent rule). Why: the paper's
+   multirate sub-stepping (level l every T / 2^l) exists only to keep explicit Euler stable
+   where springs are stiffer or masses lighter, and backward Euler is stable at any step, so
+   implicit sub-steps per level would buy nothing but 2^l solves of a coupled system whose
+   levels cannot be solved apart anyway (a border spring couples them). The explicit schemes
+   are untouched beside it. After each implicit step the collision hook runs and the split
+   condition is checked on every point (refinement does not know levels' due times here);
+   creases are refined and the whole step is re-run from its start state (the system is
+   coupled, so there is no partial re-run: stats.backups counts the re-runs).
+
+   A spring's block, with d = unit(x_q - x_p), kt = 1 - rest / |x_q - x_p| and
+       S = h^2 k (kt I + (1 - kt) d d^T) + h c d d^T
+   (stiffness: longitudinal k d d^T plus the transverse k kt (I - d d^T); dashpot c d d^T).
+   A compressed spring (kt < 0) would make S indefinite: we drop its transverse term (kt = 0),
+   so every S is positive semi-definite and J stays definite; the same modified K is used in J
+   and b, so a sheet at rest stays at rest. The position derivative of the dashpot force is
+   left out (Baraff and Witkin do the same). The external force callback is explicit; drag is
+   implicit. A clamped mass's dv is known (its path's position at t + h), so it moves to b.
+
+   The consistent rule (leaf-cell springs, g->springs): a spring between ends A and B, each a
+   mass or a virtual point interpolated from masses with weights w, acts through
+   B = sum_j (wA_j - wB_j) e_j (the weights by which its force is scattered), so its Jacobian
+   is B^T S B: J is symmetric positive definite and one solve gives dv.
+
+   The paper's rule (per-level gather, ash__accel): row p of J is m_p (1 + h drag) dv_p + sum
+   over p's level-l springs of S (dv_p - dv_q), where dv_q of a virtual q is the interpolation
+   sum_j w_j dv_j of the masses it is made from.
+     - Mutual springs: q is a free mass of p's level and feels the same spring back. A uniform
+       sheet has only these (and springs to clamps), so there J is symmetric positive definite
+       and one solve gives dv.
+     - One-sided springs: q is a virtual point (no mass, it receives no force) or a mass of
+       another level (it feels its own level's springs, not this one). Row p couples to q's
+       masses but their rows do not couple back: J is not symmetric. Taking such an end as
+       given (S on (p, p) only, J symmetric) diverges once the sheet is refined and
+       h^2 k / m >> 1: masses of different levels that feel one-sided springs to each other
+       are then coupled explicitly (two stiff masses each solving with the other held have an
+       update eigenvalue of -1 - sqrt 2; a test shows the blow-up). So we solve J itself:
+       restarted flexible GMRES to |b - J dv| <= 1e-10 |b|, right-preconditioned by the
+       symmetric positive definite P that adds, for each one-sided spring, B^T S B with
+       B = e_p - sum_j w_j e_j (the spring of a conservative network: row p exact, a symmetric
+       reaction on the masses j). P = J on a uniform sheet. Refined sheets took 15-30
+       iterations, each one solve with P and one product with J (J is applied from the kept
+       blocks S, never stored).
+
+   Solvers for the symmetric matrix (J or P): CHOLMOD when ASH_USE_CHOLMOD is defined (link
+   -lcholmod): simplicial LL' with the AMD ordering only, so it starts no threads and calls no
+   BLAS (supernodal CHOLMOD threads through OpenMP and BLAS, and its results then depend on the
+   BLAS and thread count); results are bit-reproducible whatever BLAS is installed and
+   OMP_NUM_THREADS / OMP_THREAD_LIMIT say. Its symbolic analysis is reused while the set of
+   free masses (grid index and level) and the room are unchanged, checked exactly every step
+   (so refinement, coarsening, rollback and clamp changes are all caught); stats.
+   solver_analyses and solver_factorizations count both. Without ASH_USE_CHOLMOD (or when
+   forced, for tests) a built-in conjugate gradient with a block-Jacobi (3 x 3) preconditioner
+   from 0 (so a step depends only on the state) to a relative residual of 1e-10 as the
+   solver, 0.1 as GMRES's preconditioner; its pattern builds count as analyses and its
+   preconditioner set-ups as factorisations. A factorisation that meets a non-positive pivot
+   or a CG that finds p'Pp <= 0 returns ASH_ERR_SOLVER ("not positive definite"), a CG or
+   GMRES that does not converge ASH_ERR_SOLVER ("did not converge"); ash_step then rolls the
+   sheet back exactly. */
+
+#ifdef ASH_USE_CHOLMOD
+#include <suitesparse/cholmod.h>
+#endif
+
+#define ASH__CG_TOL 1e-10
+#define ASH__SUPPORT_CAP 64 /* masses a virtual end may be interpolated from (4 is usual) */
+
+/* How one-sided springs are solved: exactly (J by GMRES, P the network; the default) or, as a
+   test hook showing why not, the issue's first plan (other end given, P alone). */
+enum { ASH__BORDER_NETWORK = 0, ASH__BORDER_GIVEN = 1 };
+/* Springs in the pattern: no neighbour (outside the sheet), mutual, one-sided. */
+enum { ASH__SPR_NONE = 0, ASH__SPR_MUTUAL = 1, ASH__SPR_ONE_SIDED = 2 };
+
+/* The known velocity change of a clamped mass over the step. */
+typedef struct ash__imp_clamp {
+    size_t idx;
+    double dv[3];
+} ash__imp_clamp;
+
+/* Solver state kept in the sheet across steps (symbolic factorisation, pattern, scratch). */
+typedef struct ash__implicit ash__implicit;
+struct ash__implicit {
+    /* the pattern's key: the free masses in grid order, their levels, the room */
+    int valid, room, n;               /* n free masses (blocks), 3 n unknowns */
+    int leaf;                         /* the consistent rule: terms are g->springs, J = P */
+    int nterm;                        /* spring terms: 8 per mass (paper), or g->nsprings */
+    int32_t *node;                    /* [n] grid index of block k */
+    uint8_t *lev;                     /* [n] its level */
+    uint8_t *kind;                    /* paper: [8n] ASH__SPR_* of spring (k, d) */
+    int32_t *sup_off;                 /* [nterm + 1] paper: spring (k, d)'s other end; leaf: spring
+                                         t's masses (its B): sup_* range */
+    int32_t *sup_blk, *sup_node;      /* [nsup] block of a mass (-1: clamped), grid index */
+    double *sup_w;                    /* [nsup] paper: its interpolation weight; leaf: its B entry */
+    int32_t *bcolp, *brow;            /* block pattern, upper: column k's rows m <= k, sorted */
+    double *diag, *pinv;              /* [9n] diagonal blocks, their inverses (CG) */
+    double *rhs, *dv, *r, *z, *p, *q; /* [3n] */
+    double *spr, *mm;                 /* paper: [72n] each spring's S; [n] each mass term */
+    int nonsym;                       /* some one-sided spring ends on a free mass: J != P */
+    void *mblock, *sblock, *bblock, *kblock;
+    size_t mblock_size, sblock_size, bblock_size, kblock_size;
+    double *kv, *kz, *kh, *kg, *kc, *ks, *kw; /* FGMRES: basis, preconditioned basis, Hessenberg,
+                                                 rhs, Givens cos / sin, work */
+    /* the upper triangle in compressed columns (CHOLMOD's stype = 1 layout) */
+    int *colp, *rowi;
+    double *val;
+    size_t nnz;
+    void *cblock;
+    size_t cblock_size;
+    ash__imp_clamp *clamp;
+    int clamp_cap;
+    /* test hooks: force CG, negate the mass term (an indefinite matrix), cap CG iterations,
+       one-sided springs as the issue first planned */
+    int force_cg, negate_mass, cg_max_iter, border;
+    int cg_iterations, gmres_iterations; /* of the last step (CG: summed over its solves) */
+#ifdef ASH_USE_CHOLMOD
+    cholmod_common cm;
+    cholmod_factor *L;
+    cholmod_dense *X, *Y, *E;         /* solve2 workspace, reused */
+    int cm_started;
+#endif
+};
+
+/* Records why the implicit step failed, without logging: ash_step logs the final message. */
+static ash_result ash__imp_why(ash_sheet *s, ash_result r, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(s->err, sizeof s->err, fmt, ap);
+    va_end(ap);
+    return r;
+}
+
+static int ash__imp_use_cg(const ash__implicit *im)
+{
+#ifdef ASH_USE_CHOLMOD
+    return im->force_cg;
+#else
+    (void)im;
+    return 1;
+#endif
+}
+
+/* The solver state, made on first use (CHOLMOD started and set to be deterministic). */
+static ash__implicit *ash__implicit_get(ash_sheet *s)
+{
+    ash__implicit *im = s->implicit;
+    if (im) return im;
+    im = (ash__implicit *)ash__alloc(&s->al, sizeof *im);
+    if (!im) return NULL;
+    memset(im, 0, sizeof *im);
+#ifdef ASH_USE_CHOLMOD
+    if (!cholmod_start(&im->cm)) {
+        ash__free(&s->al, im, sizeof *im);
+        return NULL;
+    }
+    im->cm_started = 1;
+    im->cm.print = 0;                         /* CHOLMOD prints to stdout otherwise */
+    im->cm.supernodal = CHOLMOD_SIMPLICIAL;   /* no threads, no BLAS: bit-reproducible */
+    im->cm.final_ll = 1;                      /* LL': a non-positive pivot stops it */
+    im->cm.nmethods = 1;                      /* AMD only: deterministic, no METIS trial */
+    im->cm.method[0].ordering = CHOLMOD_AMD;
+    im->cm.postorder = 1;
+#endif
+    s->implicit = im;
+    return im;
+}
+
+/* Frees the pattern, the matrix and CHOLMOD's factor; the next step rebuilds them. */
+static void ash__imp_drop_pattern(ash_sheet *s, ash__implicit *im)
+{
+    ash__free(&s->al, im->mblock, im->mblock_size);
+    ash__free(&s->al, im->sblock, im->sblock_size);
+    ash__free(&s->al, im->bblock, im->bblock_size);
+    ash__free(&s->al, im->cblock, im->cblock_size);
+    ash__free(&s->al, im->kblock, im->kblock_size);
+    im->mblock = im->sblock = im->bblock = im->cblock = im->kblock = NULL;
+    im->mblock_size = im->sblock_size = im->bblock_size = im->cblock_size = im->kblock_size = 0;
+    im->valid = 0;
+    im->n = 0;
+    im->nnz = 0;
+#ifdef ASH_USE_CHOLMOD
+    if (im->L) cholmod_free_factor(&im->L, &im->cm);
+    if (im->X) cholmod_free_dense(&im->X, &im->cm);
+    if (im->Y) cholmod_free_dense(&im->Y, &im->cm);
+    if (im->E) cholmod_free_dense(&im->E, &im->cm);
+#endif
+}
+
+/* Test hook: solve with CG even when CHOLMOD is compiled in. */
+static ash_result ash__implicit_force_cg(ash_sheet *s, int on)
+{
+    ash__implicit *im = ash__implicit_get(s);
+    if (!im) return ASH_ERR_NOMEM;
+    if (im->force_cg != (on != 0)) ash__imp_drop_pattern(s, im);
+    im->force_cg = on != 0;
+    return ASH_OK;
+}
+
+/* Test hooks: negate_mass makes the matrix -M + ... (indefinite); cg_max_iter > 0 caps CG;
+   border_given assembles one-sided springs as the issue first planned (unstable). */
+static ash_result ash__implicit_test_hooks(ash_sheet *s, int negate_mass, int cg_max_iter, int border_given)
+{
+    ash__implicit *im = ash__implicit_get(s);
+    int border = border_given ? ASH__BORDER_GIVEN : ASH__BORDER_NETWORK;
+    if (!im) return ASH_ERR_NOMEM;
+    if (im->border != border) ash__imp_drop_pattern(s, im);
+    im->negate_mass = negate_mass;
+    im->cg_max_iter = cg_max_iter;
+    im->border = border;
+    return ASH_OK;
+}
+
+/* Called from ash_destroy. */
+static void ash__implicit_free(ash_sheet *s)
+{
+    ash__implicit *im = s->implicit;
+    /* the test hooks are referenced here so no build warns that they are unused */
+    (void)ash__implicit_force_cg;
+    (void)ash__implicit_test_hooks;
+    if (!im) return;
+    ash__imp_drop_pattern(s, im);
+    ash__free(&s->al, im->clamp, sizeof(ash__imp_clamp) * (size_t)im->clamp_cap);
+#ifdef ASH_USE_CHOLMOD
+    if (im->cm_started) cholmod_finish(&im->cm);
+#endif
+    ash__free(&s->al, im, sizeof *im);
+    s->implicit = NULL;
+}
+
+/* >>implicit pattern */
+
+/* Does the cached pattern belong to the current free masses? Compared exactly, in O(n), so a
+   change nobody announced (a clamp made or released, a rollback) is caught as well. */
+static int ash__imp_key_matches(const ash_sheet *s, const ash__implicit *im)
+{
+    const ash__grid *g = &s->g;
+    int k, m = 0, n = s->level_start[ASH_MAX_LEVEL + 1];
+    if (!im->valid || im->room != g->room) return 0;
+    for (k = 0; k < n; k++) {
+        int32_t i = g->active[k];
+        if (g->flags[i] & ASH__FLAG_CLAMPED) continue;
+        if (m >= im->n || im->node[m] != i || im->lev[m] != g->level[i]) return 0;
+        m++;
+    }
+    return m == im->n;
+}
+
+static size_t ash__imp_round(size_t x) { return (x + 63u) & ~(size_t)63u; }
+
+/* Allocates count arrays of the given byte sizes in one 64-byte aligned block; the start of
+   array k is base + off[k]. */
+static unsigned char *ash__imp_block(ash_sheet *s, const size_t *sz, size_t *off, int count, size_t *total)
+{
+    int k;
+    *total = 0;
+    for (k = 0; k < count; k++) { off[k] = *total; *total += ash__imp_round(sz[k] ? sz[k] : 1); }
+    return (unsigned char *)ash__alloc(&s->al, *total);
+}
+
+/* The per-mass arrays of n free masses and nterm spring terms (the paper's rule keeps each
+   spring's kind and block S, for products with J). */
+static ash_result ash__imp_alloc_masses(ash_sheet *s, ash__implicit *im, int n, int nterm)
+{
+    size_t un = (size_t)n, sz[15], off[15], k, paper = im->leaf ? 0u : 1u;
+    unsigned char *base;
+    sz[0] = sizeof(int32_t) * un; sz[1] = un; sz[2] = paper * 8 * un; sz[3] = sizeof(int32_t) * ((size_t)nterm + 1);
+    sz[4] = sizeof(int32_t) * (un + 1); sz[5] = sz[6] = sizeof(double) * 9 * un;
+    for (k = 7; k < 13; k++) sz[k] = sizeof(double) * 3 * un;
+    sz[13] = paper * sizeof(double) * 72 * un;
+    sz[14] = sizeof(double) * un;
+    base = ash__imp_block(s, sz, off, 15, &im->mblock_size);
+    if (!base) return ash__imp_why(s, ASH_ERR_NOMEM, "implicit: out of memory for %d unknowns", 3 * n);
+    im->mblock = base;
+    im->node = (int32_t *)(void *)(base + off[0]);
+    im->lev = (uint8_t *)(base + off[1]);
+    im->kind = (uint8_t *)(base + off[2]);
+    im->sup_off = (int32_t *)(void *)(base + off[3]);
+    im->bcolp = (int32_t *)(void *)(base + off[4]);
+    im->diag = (double *)(void *)(base + off[5]);
+    im->pinv = (double *)(void *)(base + off[6]);
+    im->rhs = (double *)(void *)(base + off[7]);
+    im->dv = (double *)(void *)(base + off[8]);
+    im->r = (double *)(void *)(base + off[9]);
+    im->z = (double *)(void *)(base + off[10]);
+    im->p = (double *)(void *)(base + off[11]);
+    im->q = (double *)(void *)(base + off[12]);
+    im->spr = (double *)(void *)(base + off[13]);
+    im->mm = (double *)(void *)(base + off[14]);
+    im->n = n;
+    im->nterm = nterm;
+    return ASH_OK;
+}
+
+/* The active masses lattice point (i, j) is interpolated from, with their weights, exactly as
+   ash__state_at interpolates it (itself with weight w if active); repeats merged. Appends to
+   idx / wt holding n entries; returns the new count, or -1 past cap. */
+static int ash__imp_support(const ash_sheet *s, int i, int j, double w, int32_t *idx, double *wt, int n, int cap)
+{
+    const ash__grid *g = &s->g;
+    size_t id = ash__idx(g, i, j);
+    int t, k, sp, np, pi[4], pj[4];
+    if (ash__active(g, id)) {
+        for (k = 0; k < n; k++)
+            if (idx[k] == (int32_t)id) { wt[k] += w; return n; }
+        if (n >= cap) return -1;
+        idx[n] = (int32_t)id;
+        wt[n] = w;
+        return n + 1;
+    }
+    t = ash__ctz(i, g->room);
+    k = ash__ctz(j, g->room);
+    if (k < t) t = k;
+    sp = 1 << t;
+    if (((i >> t) & 1) && ((j >> t) & 1)) {
+        pi[0] = i - sp; pj[0] = j - sp; pi[1] = i + sp; pj[1] = j - sp;
+        pi[2] = i + sp; pj[2] = j + sp; pi[3] = i - sp; pj[3] = j + sp;
+        np = 4;
+    } else if ((i >> t) & 1) {
+        pi[0] = i - sp; pj[0] = j; pi[1] = i + sp; pj[1] = j; np = 2;
+    } else {
+        pi[0] = i; pj[0] = j - sp; pi[1] = i; pj[1] = j + sp; np = 2;
+    }
+    for (k = 0; k < np && n >= 0; k++) n = ash__imp_support(s, pi[k], pj[k], w / np, idx, wt, n, cap);
+    return n;
+}
+
+/* Classifies spring (k, d) and lists the masses of its other end into idx / wt (cap entries):
+   a mutual spring's end is the one free mass; a one-sided spring's end is the masses it is
+   interpolated from (none with the test hook ASH__BORDER_GIVEN, but for a clamped mass, whose
+   motion is known). map: grid index -> block, -1 if not a free mass. Returns the count. */
+static int ash__imp_spring_end(const ash_sheet *s, const ash__implicit *im, const int32_t *map, int k, int d,
+                               int32_t *idx, double *wt, uint8_t *kind)
+{
+    const ash__grid *g = &s->g;
+    size_t q = (size_t)((ptrdiff_t)im->node[k] + s->off[im->lev[k]][d]);
+    int i, j, n;
+    *kind = ASH__SPR_NONE;
+    if (g->level[q] == ASH__OUTSIDE) return 0;
+    if (g->level[q] == im->lev[k] && map[q] >= 0) {
+        *kind = ASH__SPR_MUTUAL;
+        idx[0] = (int32_t)q;
+        wt[0] = 1.0;
+        return 1;
+    }
+    *kind = ASH__SPR_ONE_SIDED;
+    if (im->border == ASH__BORDER_GIVEN && !(g->flags[q] & ASH__FLAG_CLAMPED)) return 0;
+    ash__ij(g, q, &i, &j);
+    n = ash__imp_support(s, i, j, 1.0, idx, wt, 0, ASH__SUPPORT_CAP);
+    return n < 0 ? 0 : n; /* past the cap (never seen): the end is taken as given */
+}
+
+/* Adds weight w of active mass q to the list idx / wt of n entries (repeats merged). */
+static int ash__imp_merge(int32_t *idx, double *wt, int n, size_t q, double w)
+{
+    int e;
+    for (e = 0; e < n; e++)
+        if (idx[e] == (int32_t)q) { wt[e] += w; return n; }
+    if (n >= ASH__SUPPORT_CAP) return n; /* past the cap (never seen): dropped, as in the forces */
+    idx[n] = (int32_t)q;
+    wt[n] = w;
+    return n + 1;
+}
+
+/* Leaf spring t's masses and its B = sum_j (wA_j - wB_j) e_j, from exactly the weights
+   ash__spring_scatter gives its force (ash__mix_add). */
+static int ash__imp_leaf_end(ash_sheet *s, int t, int32_t *idx, double *wt)
+{
+    const ash__spring *sp = &s->g.springs[t];
+    int end, n = 0, e, i, j;
+    for (end = 0; end < 2; end++) {
+        size_t q = (size_t)(end ? sp->b : sp->a);
+        double sign = end ? -1.0 : 1.0;
+        ash__mix mx;
+        if (ash__active(&s->g, q)) { n = ash__imp_merge(idx, wt, n, q, sign); continue; }
+        mx.n = 0;
+        ash__ij(&s->g, q, &i, &j);
+        ash__mix_add(s, &mx, i, j, 1.0);
+        for (e = 0; e < mx.n; e++) n = ash__imp_merge(idx, wt, n, mx.idx[e], sign * mx.w[e]);
+    }
+    return n;
+}
+
+/* Term t's masses: a paper spring (k, d)'s other end, or a leaf spring's B. */
+static int ash__imp_term_end(ash_sheet *s, ash__implicit *im, const int32_t *map, int t, int32_t *idx, double *wt)
+{
+    if (im->leaf) return ash__imp_leaf_end(s, t, idx, wt);
+    return ash__imp_spring_end(s, im, map, t / ASH__DIRS, t % ASH__DIRS, idx, wt, &im->kind[t]);
+}
+
+/* Every term's masses (two passes: count, then fill the sup_* arrays). */
+static ash_result ash__imp_build_ends(ash_sheet *s, ash__implicit *im, const int32_t *map)
+{
+    int32_t idx[ASH__SUPPORT_CAP];
+    double wt[ASH__SUPPORT_CAP];
+    size_t sz[3], off[3], total = 0;
+    int pass, k, d, e, c, t;
+    unsigned char *base;
+    for (pass = 0; pass < 2; pass++) {
+        total = 0;
+        for (t = 0; t < im->nterm; t++) {
+            c = ash__imp_term_end(s, im, map, t, idx, wt);
+            if (pass == 1) {
+                im->sup_off[t] = (int32_t)total;
+                for (e = 0; e < c; e++) {
+                    im->sup_node[total + e] = idx[e];
+                    im->sup_blk[total + e] = map[idx[e]];
+                    im->sup_w[total + e] = wt[e];
+                }
+            }
+            total += (size_t)c;
+        }
+        if (pass == 1) break;
+        if ((double)total >= 2147483647.0) return ash__imp_why(s, ASH_ERR_SIZE, "implicit: too many spring ends");
+        sz[0] = sz[1] = sizeof(int32_t) * total;
+        sz[2] = sizeof(double) * total;
+        base = ash__imp_block(s, sz, off, 3, &im->sblock_size);
+        if (!base) return ash__imp_why(s, ASH_ERR_NOMEM, "implicit: out of memory for the spring ends");
+        im->sblock = base;
+        im->sup_blk = (int32_t *)(void *)(base + off[0]);
+        im->sup_node = (int32_t *)(void *)(base + off[1]);
+        im->sup_w = (double *)(void *)(base + off[2]);
+    }
+    im->sup_off[im->nterm] = (int32_t)total;
+    im->nonsym = 0;
+    for (k = 0; k < im->n && !im->leaf; k++)
+        for (d = 0; d < ASH__DIRS; d++)
+            if (im->kind[8 * k + d] == ASH__SPR_ONE_SIDED)
+                for (e = im->sup_off[8 * k + d]; e < im->sup_off[8 * k + d + 1]; e++)
+                    if (im->sup_blk[e] >= 0) im->nonsym = 1;
+    return ASH_OK;
+}
+
+/* Calls fn(ctx, a, b) for every block pair a <= b that term t writes: a mutual spring the
+   pair (k, q); a one-sided one every pair of {k} and the free masses of its end; a leaf
+   spring every pair of its free masses. */
+typedef void (*ash__imp_pair_fn)(ash__implicit *im, void *ctx, int32_t a, int32_t b);
+static void ash__imp_term_pairs(ash__implicit *im, int t, ash__imp_pair_fn fn, void *ctx)
+{
+    int k = t / ASH__DIRS, e0 = im->sup_off[t], e1 = im->sup_off[t + 1], e, f;
+    if (im->leaf) {
+        for (e = e0; e < e1; e++)
+            for (f = e + 1; f < e1; f++) {
+                int32_t a = im->sup_blk[e], b = im->sup_blk[f];
+                if (a >= 0 && b >= 0) fn(im, ctx, a < b ? a : b, a < b ? b : a);
+            }
+        return;
+    }
+    if (im->kind[t] == ASH__SPR_MUTUAL) {
+        int32_t q = im->sup_blk[e0];
+        if (q < k) fn(im, ctx, q, k); /* written once, from the higher block */
+        return;
+    }
+    for (e = e0; e < e1; e++) {
+        int32_t a = im->sup_blk[e];
+        if (a < 0) continue;
+        fn(im, ctx, a < k ? a : k, a < k ? k : a);
+        for (f = e + 1; f < e1; f++) {
+            int32_t b = im->sup_blk[f];
+            if (b >= 0) fn(im, ctx, a < b ? a : b, a < b ? b : a);
+        }
+    }
+}
+
+static void ash__imp_count_pair(ash__implicit *im, void *ctx, int32_t a, int32_t b)
+{
+    (void)ctx;
+    if (a != b) im->bcolp[b + 1]++;
+}
+static void ash__imp_fill_pair(ash__implicit *im, void *ctx, int32_t a, int32_t b)
+{
+    int32_t *fill = (int32_t *)ctx;
+    if (a != b) im->brow[fill[b]++] = a;
+}
+
+/* Sorts column k's block rows and drops repeats; returns the kept count. */
+static int ash__imp_sort_unique(int32_t *r, int n)
+{
+    int i, j, m = 0;
+    for (i = 1; i < n; i++) {
+        int32_t v = r[i];
+        for (j = i; j > 0 && r[j - 1] > v; j--) r[j] = r[j - 1];
+        r[j] = v;
+    }
+    for (i = 0; i < n; i++)
+        if (m == 0 || r[m - 1] != r[i]) r[m++] = r[i];
+    return m;
+}
+
+/* The block pattern (upper): off-diagonal rows of each column from every spring's pairs,
+   sorted, repeats dropped, then the diagonal last. fill: scratch of n + 1 entries. */
+static ash_result ash__imp_build_blocks(ash_sheet *s, ash__implicit *im, int32_t *fill)
+{
+    int k, t, n = im->n;
+    size_t sz[1], off[1];
+    int32_t total, w = 0;
+    unsigned char *base;
+    memset(im->bcolp, 0, sizeof(int32_t) * ((size_t)n + 1));
+    for (t = 0; t < im->nterm; t++) ash__imp_term_pairs(im, t, ash__imp_count_pair, NULL);
+    for (k = 0; k < n; k++) im->bcolp[k + 1] += im->bcolp[k] + 1; /* + 1: the diagonal */
+    total = im->bcolp[n];
+    sz[0] = sizeof(int32_t) * (size_t)total;
+    base = ash__imp_block(s, sz, off, 1, &im->bblock_size);
+    if (!base) return ash__imp_why(s, ASH_ERR_NOMEM, "implicit: out of memory for the block pattern");
+    im->bblock = base;
+    im->brow = (int32_t *)(void *)base;
+    for (k = 0; k < n; k++) fill[k] = im->bcolp[k];
+    for (t = 0; t < im->nterm; t++) ash__imp_term_pairs(im, t, ash__imp_fill_pair, fill);
+    for (k = 0; k < n; k++) { /* compact in place: columns only shrink */
+        int32_t c0 = im->bcolp[k], m = ash__imp_sort_unique(im->brow + c0, fill[k] - c0), e;
+        im->bcolp[k] = w;
+        for (e = 0; e < m; e++) im->brow[w++] = im->brow[c0 + e];
+        im->brow[w++] = k;
+    }
+    im->bcolp[n] = w;
+    return ASH_OK;
+}
+
+/* Column pointers and sorted row indices of the scalar upper triangle: column 3k + a holds
+   the 3 rows of each off-diagonal block of block column k, then rows 3k .. 3k + a. */
+static ash_result ash__imp_build_columns(ash_sheet *s, ash__implicit *im)
+{
+    size_t n3 = 3 * (size_t)im->n, nnz = 0, e = 0, sz[3], off[3];
+    int k, a, b, r;
+    unsigned char *base;
+    for (k = 0; k < im->n; k++) nnz += 9 * (size_t)(im->bcolp[k + 1] - im->bcolp[k] - 1) + 6;
+    if ((double)nnz >= 2147483647.0) return ash__imp_why(s, ASH_ERR_SIZE, "implicit: the matrix has too many entries");
+    sz[0] = sizeof(int) * (n3 + 1);
+    sz[1] = sizeof(int) * nnz;
+    sz[2] = sizeof(double) * nnz;
+    base = ash__imp_block(s, sz, off, 3, &im->cblock_size);
+    if (!base) return ash__imp_why(s, ASH_ERR_NOMEM, "implicit: out of memory for %lu matrix entries", (unsigned long)nnz);
+    im->cblock = base;
+    im->colp = (int *)(void *)(base + off[0]);
+    im->rowi = (int *)(void *)(base + off[1]);
+    im->val = (double *)(void *)(base + off[2]);
+    im->nnz = nnz;
+    for (k = 0; k < im->n; k++)
+        for (a = 0; a < 3; a++) {
+            im->colp[3 * k + a] = (int)e;
+            for (r = im->bcolp[k]; r < im->bcolp[k + 1] - 1; r++)
+                for (b = 0; b < 3; b++) im->rowi[e++] = 3 * im->brow[r] + b;
+            for (b = 0; b <= a; b++) im->rowi[e++] = 3 * k + b;
+        }
+    im->colp[n3] = (int)e;
+    ASH_ASSERT(e == nnz);
+    return ASH_OK;
+}
+
+/* The free masses in grid order, and map: grid index -> block (-1 elsewhere). */
+static void ash__imp_list_blocks(ash_sheet *s, ash__implicit *im, int32_t *map)
+{
+    const ash__grid *g = &s->g;
+    int k, m = 0, na = s->level_start[ASH_MAX_LEVEL + 1];
+    size_t j;
+    for (j = 0; j < g->nodes; j++) map[j] = -1;
+    for (k = 0; k < na; k++) {
+        int32_t i = g->active[k];
+        if (g->flags[i] & ASH__FLAG_CLAMPED) continue;
+        im->node[m] = i;
+        im->lev[m] = g->level[i];
+        map[i] = m++;
+    }
+}
+
+/* Rebuilds the pattern for the current free masses (after refinement, a clamp change or a
+   rollback). With CG this is the whole symbolic set-up and is counted as an analysis; with
+   CHOLMOD the analysis is counted when CHOLMOD does it, on the first factorisation. */
+static ash_result ash__imp_build_pattern(ash_sheet *s, ash__implicit *im)
+{
+    const ash__grid *g = &s->g;
+    int k, n = 0, na = s->level_start[ASH_MAX_LEVEL + 1];
+    int32_t *map;
+    ash_result r;
+    for (k = 0; k < na; k++)
+        if (!(g->flags[g->active[k]] & ASH__FLAG_CLAMPED)) n++;
+    ash__imp_drop_pattern(s, im);
+    im->leaf = s->desc.rule == ASH_RULE_CONSISTENT;
+    if (im->leaf) ash__ensure_springs(s);
+    r = ash__imp_alloc_masses(s, im, n, im->leaf ? s->g.nsprings : ASH__DIRS * n);
+    if (r != ASH_OK) return r;
+    map = (int32_t *)ash__alloc(&s->al, sizeof(int32_t) * g->nodes);
+    if (!map) {
+        ash__imp_drop_pattern(s, im);
+        return ash__imp_why(s, ASH_ERR_NOMEM, "implicit: out of memory for the block map");
+    }
+    ash__imp_list_blocks(s, im, map);
+    r = ash__imp_build_ends(s, im, map);
+    if (r == ASH_OK) r = ash__imp_build_blocks(s, im, map); /* map is free scratch by now */
+    ash__free(&s->al, map, sizeof(int32_t) * g->nodes);
+    if (r == ASH_OK) r = ash__imp_build_columns(s, im);
+    if (r != ASH_OK) {
+        ash__imp_drop_pattern(s, im);
+        return r;
+    }
+    im->room = g->room;
+    im->valid = 1;
+    if (ash__imp_use_cg(im)) s->stats.solver_analyses++;
+    return ASH_OK;
+}
+
+/* >>implicit assembly */
+
+/* The known velocity change of every clamped mass: to its path's position at t + h (or its
+   anchor), as ash__advance_clamps will put it. */
+static ash_result ash__imp_clamp_targets(ash_sheet *s, ash__implicit *im, double t, double h)
+{
+    const ash__grid *g = &s->g;
+    const ash__buf *a = &g->buf[s->cur];
+    int c, m;
+    if (s->nclamps > im->clamp_cap) {
+        int cap = s->nclamps + 8;
+        ash__imp_clamp *nc = (ash__imp_clamp *)ash__alloc(&s->al, sizeof(ash__imp_clamp) * (size_t)cap);
+        if (!nc) return ash__imp_why(s, ASH_ERR_NOMEM, "implicit: out of memory for the clamps");
+        ash__free(&s->al, im->clamp, sizeof(ash__imp_clamp) * (size_t)im->clamp_cap);
+        im->clamp = nc;
+        im->clamp_cap = cap;
+    }
+    for (c = 0; c < s->nclamps; c++) {
+        const ash__clamp *cl = &s->clamps[c];
+        size_t i = ash__idx(g, cl->i0 << g->room, cl->j0 << g->room);
+        double p[3];
+        if (cl->path) cl->path(cl->user, t + h, p);
+        else for (m = 0; m < 3; m++) p[m] = cl->anchor[m];
+        im->clamp[c].idx = i;
+        im->clamp[c].dv[0] = (p[0] - a->x[i]) / h - a->vx[i];
+        im->clamp[c].dv[1] = (p[1] - a->y[i]) / h - a->vy[i];
+        im->clamp[c].dv[2] = (p[2] - a->z[i]) / h - a->vz[i];
+    }
+    return ASH_OK;
+}
+
+/* The known velocity change of clamped mass idx (listed by ash__imp_clamp_targets this step:
+   a clamp is a level-0 mass, always active). */
+static const double *ash__imp_clamp_dv(const ash_sheet *s, const ash__implicit *im, size_t idx)
+{
+    int c;
+    for (c = 0; c < s->nclamps; c++)
+        if (im->clamp[c].idx == idx) return im->clamp[c].dv;
+    ASH_ASSERT(0);
+    return im->clamp[0].dv;
+}
+
+/* One spring from end state p to end state q (position, velocity), constants k, c and rest:
+   its block S = h^2 k (kt I + (1 - kt) d d^T) + h c d d^T, kt = max(0, 1 - rest / len) (see the
+   section comment: the transverse term is dropped for a compressed spring so S stays
+   semi-definite), and its right-hand-side term w = h^2 Ks (v_q - v_p). A spring of zero length
+   has no direction: S = w = 0, as the force kernels skip it. */
+static void ash__imp_spring_block(const double p[6], const double q[6], double k, double c, double rest,
+                                  double h, double S[9], double w[3])
+{
+    double e[3], u[3], len2, len, kt, kh = h * h * k, ch = h * c, eu, along;
+    int a, b;
+    for (a = 0; a < 3; a++) e[a] = q[a] - p[a];
+    len2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+    if (!(len2 > 0.0)) {
+        for (a = 0; a < 9; a++) S[a] = 0;
+        w[0] = w[1] = w[2] = 0;
+        return;
+    }
+    len = sqrt(len2);
+    for (a = 0; a < 3; a++) e[a] /= len;
+    kt = 1.0 - rest / len;
+    if (kt < 0.0) kt = 0.0;
+    along = kh * (1.0 - kt) + ch;
+    for (a = 0; a < 3; a++)
+        for (b = 0; b < 3; b++) S[3 * a + b] = along * e[a] * e[b] + (a == b ? kh * kt : 0.0);
+    for (a = 0; a < 3; a++) u[a] = q[3 + a] - p[3 + a];
+    eu = e[0] * u[0] + e[1] * u[1] + e[2] * u[2];
+    for (a = 0; a < 3; a++) w[a] = kh * (kt * u[a] + (1.0 - kt) * e[a] * eu);
+}
+
+/* The paper's level-lev spring of mass p in direction d to the neighbour state q. */
+static void ash__imp_spring(const ash_sheet *s, const ash__buf *b, size_t p, int lev, int d,
+                            double h, const double q[6], double S[9], double w[3])
+{
+    double ps[6];
+    ps[0] = b->x[p]; ps[1] = b->y[p]; ps[2] = b->z[p];
+    ps[3] = b->vx[p]; ps[4] = b->vy[p]; ps[5] = b->vz[p];
+    ash__imp_spring_block(ps, q, s->k[lev], s->c[lev], s->rest[lev][d], h, S, w);
+}
+
+/* Adds coef S to block (a, b), a <= b: the diagonal accumulator, or the off-diagonal block
+   found by binary search among column b's sorted block rows. */
+static void ash__imp_add_block(ash__implicit *im, int32_t a, int32_t b, double coef, const double S[9])
+{
+    int32_t lo = im->bcolp[b], hi = im->bcolp[b + 1] - 1, pos;
+    int r, c;
+    if (a == b) {
+        for (r = 0; r < 9; r++) im->diag[9 * (size_t)a + r] += coef * S[r];
+        return;
+    }
+    while (lo < hi) { /* the last entry is the diagonal, never searched */
+        int32_t mid = lo + (hi - lo) / 2;
+        if (im->brow[mid] < a) lo = mid + 1;
+        else hi = mid;
+    }
+    ASH_ASSERT(im->brow[lo] == a);
+    pos = 3 * (lo - im->bcolp[b]);
+    for (c = 0; c < 3; c++)
+        for (r = 0; r < 3; r++) im->val[im->colp[3 * b + c] + pos + r] += coef * S[3 * r + c];
+}
+
+/* A one-sided spring's blocks in the preconditioner P: B^T S B, B = e_k - sum_j w_j e_j over
+   the masses j of its other end (free ones; clamped ones are known). Only row k is the model's
+   (J's row k, kept in im->spr); the other rows are P's symmetric reaction. The known velocity
+   change of a clamped j enters the right-hand side of row k alone: b is J's. */
+static void ash__imp_one_sided(const ash_sheet *s, ash__implicit *im, int k, int e0, int e1, const double S[9])
+{
+    int e, f, a;
+    double *rhs = im->rhs + 3 * (size_t)k;
+    for (e = e0; e <= e1; e++) { /* e == e1 stands for k itself, weight +1 */
+        int32_t be = e < e1 ? im->sup_blk[e] : k;
+        double we = e < e1 ? -im->sup_w[e] : 1.0;
+        if (be < 0) {
+            const double *cd = ash__imp_clamp_dv(s, im, (size_t)im->sup_node[e]);
+            for (a = 0; a < 3; a++) rhs[a] -= we * (S[3 * a] * cd[0] + S[3 * a + 1] * cd[1] + S[3 * a + 2] * cd[2]);
+            continue;
+        }
+        for (f = e; f <= e1; f++) {
+            int32_t bf = f < e1 ? im->sup_blk[f] : k;
+            double wf = f < e1 ? -im->sup_w[f] : 1.0;
+            /* a pair e != f on one block (k in its own end) is the two cross terms of B^T S B */
+            if (bf >= 0) ash__imp_add_block(im, be < bf ? be : bf, be < bf ? bf : be, (e != f && be == bf ? 2.0 : 1.0) * we * wf, S);
+        }
+    }
+}
+
+/* Row k of J and b (mass term, h f0, each spring's S and h^2 Ks (v_q - v_p)) and k's springs'
+   blocks of P. O(springs of k and the masses of their ends). Returns the springs evaluated. */
+static int ash__imp_assemble_mass(ash_sheet *s, ash__implicit *im, int k, double t, double h)
+{
+    const ash__grid *g = &s->g;
+    const ash__buf *b = &g->buf[s->cur];
+    size_t i = (size_t)im->node[k];
+    int lev = im->lev[k], d, a, evals;
+    double acc[3], m = g->mass[i], mm = m * (1.0 + h * s->desc.drag), *rhs = im->rhs + 3 * (size_t)k;
+    evals = ash__accel(s, b, i, lev, t, acc);
+    if (im->negate_mass) mm = -mm;
+    im->mm[k] = mm;
+    for (a = 0; a < 9; a += 4) im->diag[9 * (size_t)k + a] += mm;
+    for (a = 0; a < 3; a++) rhs[a] += h * m * acc[a];
+    for (d = 0; d < ASH__DIRS; d++) {
+        double q[6], w[3], *S = im->spr + 9 * (size_t)(8 * k + d);
+        int kd = 8 * k + d;
+        for (a = 0; a < 9; a++) S[a] = 0.0;
+        if (im->kind[kd] == ASH__SPR_NONE || !ash__neighbour(s, b, i, lev, d, q)) continue;
+        ash__imp_spring(s, b, i, lev, d, h, q, S, w);
+        for (a = 0; a < 3; a++) rhs[a] += w[a];
+        if (im->kind[kd] == ASH__SPR_MUTUAL) {
+            int32_t nb = im->sup_blk[im->sup_off[kd]];
+            ash__imp_add_block(im, k, k, 1.0, S);
+            if (nb < k) ash__imp_add_block(im, nb, k, -1.0, S);
+        } else {
+            ash__imp_one_sided(s, im, k, im->sup_off[kd], im->sup_off[kd + 1], S);
+        }
+    }
+    return evals;
+}
+
+/* The consistent rule's mass terms: m (1 + h drag) on the diagonal, h f0 on the right (the
+   leaf springs' forces, gathered by ash__spring_forces, plus gravity, drag and the external
+   force). */
+static void ash__imp_leaf_masses(ash_sheet *s, ash__implicit *im, double t, double h)
+{
+    ash__grid *g = &s->g;
+    const ash__buf *b = &g->buf[s->cur];
+    int k, a;
+    ash__spring_forces(s, b);
+    for (k = 0; k < im->n; k++) {
+        size_t i = (size_t)im->node[k];
+        double m = g->mass[i], mm = m * (1.0 + h * s->desc.drag), f[3], v[3], *rhs = im->rhs + 3 * (size_t)k;
+        v[0] = b->vx[i]; v[1] = b->vy[i]; v[2] = b->vz[i];
+        f[0] = g->fx[i]; f[1] = g->fy[i]; f[2] = g->fz[i];
+        for (a = 0; a < 3; a++) f[a] += m * (s->desc.gravity[a] - s->desc.drag * v[a]);
+        if (s->desc.force) ash__external_force(s, b, i, m, t, f);
+        if (im->negate_mass) mm = -mm;
+        im->mm[k] = mm;
+        for (a = 0; a < 9; a += 4) im->diag[9 * (size_t)k + a] += mm;
+        for (a = 0; a < 3; a++) rhs[a] += h * f[a];
+    }
+}
+
+/* Leaf spring t's part of J = P: B^T S B over its free masses, its h^2 Ks (v_B - v_A) term
+   scattered by B, and the known velocity change of its clamped masses moved to the right. */
+static void ash__imp_leaf_spring(ash_sheet *s, ash__implicit *im, int t, double h)
+{
+    const ash__spring *sp = &s->g.springs[t];
+    const ash__buf *b = &s->g.buf[s->cur];
+    int e0 = im->sup_off[t], e1 = im->sup_off[t + 1], e, f, a;
+    double pa[6], pb[6], S[9], w[3], known[3] = {0, 0, 0}, Sk[3];
+    ash__spring_state(s, b, (size_t)sp->a, pa);
+    ash__spring_state(s, b, (size_t)sp->b, pb);
+    ash__imp_spring_block(pa, pb, s->desc.stiffness, sp->damping, sp->rest, h, S, w);
+    for (e = e0; e < e1; e++) {
+        if (im->sup_blk[e] >= 0) continue;
+        {
+            const double *cd = ash__imp_clamp_dv(s, im, (size_t)im->sup_node[e]);
+            for (a = 0; a < 3; a++) known[a] += im->sup_w[e] * cd[a];
+        }
+    }
+    for (a = 0; a < 3; a++) Sk[a] = S[3 * a] * known[0] + S[3 * a + 1] * known[1] + S[3 * a + 2] * known[2];
+    for (e = e0; e < e1; e++) {
+        int32_t be = im->sup_blk[e];
+        double we = im->sup_w[e];
+        if (be < 0) continue;
+        for (a = 0; a < 3; a++) im->rhs[3 * (size_t)be + a] += we * (w[a] - Sk[a]);
+        for (f = e; f < e1; f++) {
+            int32_t bf = im->sup_blk[f];
+            if (bf >= 0) ash__imp_add_block(im, be < bf ? be : bf, be < bf ? bf : be, we * im->sup_w[f], S);
+        }
+    }
+}
+
+/* The whole system: clear, accumulate every mass's rows (paper) or every mass and leaf
+   spring (consistent), then store the diagonal blocks (upper part) into their columns. */
+static int64_t ash__imp_assemble(ash_sheet *s, ash__implicit *im, double t, double h)
+{
+    int64_t evals = 0;
+    int k, a, c;
+    memset(im->val, 0, sizeof(double) * im->nnz);
+    memset(im->diag, 0, sizeof(double) * 9 * (size_t)im->n);
+    memset(im->rhs, 0, sizeof(double) * 3 * (size_t)im->n);
+    if (im->leaf) {
+        ash__imp_leaf_masses(s, im, t, h); /* counts its spring evaluations itself */
+        ASH_ASSERT(s->g.springs_valid && s->g.nsprings == im->nterm);
+        for (k = 0; k < im->nterm; k++) ash__imp_leaf_spring(s, im, k, h);
+    } else {
+        for (k = 0; k < im->n; k++) evals += ash__imp_assemble_mass(s, im, k, t, h);
+    }
+    for (k = 0; k < im->n; k++) {
+        int last = 3 * (im->bcolp[k + 1] - im->bcolp[k] - 1);
+        for (a = 0; a < 3; a++)
+            for (c = 0; c <= a; c++) im->val[im->colp[3 * k + a] + last + c] = im->diag[9 * (size_t)k + 3 * c + a];
+    }
+    return evals;
+}
+
+/* y = J x, J's rows straight from the model: row k is mm_k x_k + sum over k's springs of
+   S (x_k - sum_j w_j x_j), j the free masses of the spring's other end. */
+static void ash__imp_jmul(const ash__implicit *im, const double *x, double *y)
+{
+    int k, d, e, a;
+    for (k = 0; k < im->n; k++) {
+        const double *xk = x + 3 * (size_t)k;
+        double *yk = y + 3 * (size_t)k;
+        for (a = 0; a < 3; a++) yk[a] = im->mm[k] * xk[a];
+        for (d = 0; d < ASH__DIRS; d++) {
+            int kd = 8 * k + d;
+            const double *S = im->spr + 9 * (size_t)kd;
+            double u[3];
+            if (im->kind[kd] == ASH__SPR_NONE) continue;
+            u[0] = xk[0]; u[1] = xk[1]; u[2] = xk[2];
+            for (e = im->sup_off[kd]; e < im->sup_off[kd + 1]; e++) {
+                int32_t j = im->sup_blk[e];
+                if (j < 0) continue;
+                for (a = 0; a < 3; a++) u[a] -= im->sup_w[e] * x[3 * (size_t)j + a];
+            }
+            for (a = 0; a < 3; a++) yk[a] += S[3 * a] * u[0] + S[3 * a + 1] * u[1] + S[3 * a + 2] * u[2];
+        }
+    }
+}
+
+/* >>implicit solvers */
+
+/* The symmetric positive definite solves with P, by CHOLMOD or by PCG: prepare factorises
+   (CHOLMOD, analysing first on a new pattern) or sets up the block-Jacobi preconditioner (CG);
+   apply solves P z = r. */
+#ifdef ASH_USE_CHOLMOD
+/* Wraps the matrix and a right-hand side as CHOLMOD objects (no copies). */
+static void ash__imp_wrap(ash__implicit *im, const double *r, cholmod_sparse *A, cholmod_dense *B)
+{
+    size_t n3 = 3 * (size_t)im->n;
+    memset(A, 0, sizeof *A);
+    A->nrow = A->ncol = n3;
+    A->nzmax = im->nnz;
+    A->p = im->colp;
+    A->i = im->rowi;
+    A->x = im->val;
+    A->stype = 1;                  /* upper triangle stored */
+    A->itype = CHOLMOD_INT;
+    A->xtype = CHOLMOD_REAL;
+    A->dtype = CHOLMOD_DOUBLE;
+    A->sorted = 1;
+    A->packed = 1;
+    memset(B, 0, sizeof *B);
+    B->nrow = B->d = B->nzmax = n3;
+    B->ncol = 1;
+    B->x = (void *)r;              /* CHOLMOD only reads B */
+    B->xtype = CHOLMOD_REAL;
+    B->dtype = CHOLMOD_DOUBLE;
+}
+
+static ash_result ash__imp_cholmod_status(ash_sheet *s, ash__implicit *im, const char *what)
+{
+    return ash__imp_why(s, im->cm.status == CHOLMOD_OUT_OF_MEMORY ? ASH_ERR_NOMEM : ASH_ERR_SOLVER,
+                        "CHOLMOD %s failed (status %d)", what, im->cm.status);
+}
+
+/* Analyses once per pattern, factorises every step. */
+static ash_result ash__imp_cholmod_factor(ash_sheet *s, ash__implicit *im)
+{
+    cholmod_sparse A;
+    cholmod_dense B;
+    ash__imp_wrap(im, im->rhs, &A, &B);
+    if (!im->L) {
+        im->L = cholmod_analyze(&A, &im->cm);
+        if (!im->L) return ash__imp_cholmod_status(s, im, "analysis");
+        s->stats.solver_analyses++;
+    }
+    cholmod_factorize(&A, im->L, &im->cm);
+    s->stats.solver_factorizations++;
+    /* cholmod_factorize returns TRUE for an indefinite matrix: the status and minor tell */
+    if (im->cm.status == CHOLMOD_NOT_POSDEF || im->L->minor < im->L->n)
+        return ash__imp_why(s, ASH_ERR_SOLVER, "the implicit matrix is not positive definite (CHOLMOD stopped at column %d of %d)",
+                            (int)im->L->minor, (int)im->L->n);
+    if (im->cm.status < CHOLMOD_OK) return ash__imp_cholmod_status(s, im, "factorisation");
+    return ASH_OK;
+}
+
+static ash_result ash__imp_cholmod_solve(ash_sheet *s, ash__implicit *im, const double *r, double *z)
+{
+    cholmod_sparse A;
+    cholmod_dense B;
+    ash__imp_wrap(im, r, &A, &B);
+    if (!cholmod_solve2(CHOLMOD_A, im->L, &B, NULL, &im->X, NULL, &im->Y, &im->E, &im->cm))
+        return ash__imp_cholmod_status(s, im, "solve");
+    memcpy(z, im->X->x, sizeof(double) * 3 * (size_t)im->n);
+    return ASH_OK;
+}
+#endif
+
+/* y = P x with P's upper triangle in compressed columns: each off-diagonal entry acts twice. */
+static void ash__imp_pmul(const ash__implicit *im, const double *x, double *y)
+{
+    int j, e, n3 = 3 * im->n;
+    for (j = 0; j < n3; j++) y[j] = 0.0;
+    for (j = 0; j < n3; j++) {
+        double xj = x[j], yj = 0.0;
+        for (e = im->colp[j]; e < im->colp[j + 1]; e++) {
+            int i = im->rowi[e];
+            double a = im->val[e];
+            if (i == j) yj += a * xj;
+            else { y[i] += a * xj; yj += a * x[i]; }
+        }
+        y[j] += yj;
+    }
+}
+
+static double ash__imp_dot(const double *a, const double *b, int n)
+{
+    double sum = 0.0;
+    int k;
+    for (k = 0; k < n; k++) sum += a[k] * b[k];
+    return sum;
+}
+
+/* Inverse of a symmetric 3x3 block by its adjugate; 0 if the block is not positive definite
+   (Sylvester's leading minors). A diagonal block of a positive definite matrix is positive
+   definite, so a failure here already proves the matrix indefinite. */
+static int ash__imp_invert3(const double A[9], double P[9])
+{
+    double c00 = A[4] * A[8] - A[5] * A[5], c01 = A[2] * A[5] - A[1] * A[8];
+    double c02 = A[1] * A[5] - A[2] * A[4], c11 = A[0] * A[8] - A[2] * A[2];
+    double c12 = A[1] * A[2] - A[0] * A[5], c22 = A[0] * A[4] - A[1] * A[1];
+    double det = A[0] * c00 + A[1] * c01 + A[2] * c02, id;
+    if (!(A[0] > 0.0) || !(c22 > 0.0) || !(det > 0.0)) return 0;
+    id = 1.0 / det;
+    P[0] = c00 * id; P[1] = P[3] = c01 * id; P[2] = P[6] = c02 * id;
+    P[4] = c11 * id; P[5] = P[7] = c12 * id; P[8] = c22 * id;
+    return 1;
+}
+
+/* z = D^-1 r with D the block diagonal of P (block-Jacobi). */
+static void ash__imp_jacobi(const ash__implicit *im, const double *r, double *z)
+{
+    int k, a;
+    for (k = 0; k < im->n; k++) {
+        const double *P = im->pinv + 9 * (size_t)k, *rk = r + 3 * (size_t)k;
+        for (a = 0; a < 3; a++) z[3 * (size_t)k + a] = P[3 * a] * rk[0] + P[3 * a + 1] * rk[1] + P[3 * a + 2] * rk[2];
+    }
+}
+
+/* Sets up the block-Jacobi preconditioner (counted as the CG's factorisation). */
+static ash_result ash__imp_cg_setup(ash_sheet *s, ash__implicit *im)
+{
+    int k;
+    for (k = 0; k < im->n; k++)
+        if (!ash__imp_invert3(im->diag + 9 * (size_t)k, im->pinv + 9 * (size_t)k))
+            return ash__imp_why(s, ASH_ERR_SOLVER, "the implicit matrix is not positive definite (CG: diagonal block %d of %d)", k, im->n);
+    s->stats.solver_factorizations++;
+    return ASH_OK;
+}
+
+/* Block-Jacobi preconditioned CG on P x = b from x = 0 to |r| <= tol |b|. p'Pp <= 0 proves P
+   is not positive definite; running out of iterations (default 2 * 3n + 100, more than exact
+   arithmetic needs) is a failure too. */
+static ash_result ash__imp_cg(ash_sheet *s, ash__implicit *im, const double *b, double *x, double tol)
+{
+    int n3 = 3 * im->n, it, j, maxit = im->cg_max_iter > 0 ? im->cg_max_iter : 2 * n3 + 100;
+    double *r = im->r, *z = im->z, *p = im->p, *q = im->q;
+    double bb = ash__imp_dot(b, b, n3), rz, rr = bb;
+    for (j = 0; j < n3; j++) { x[j] = 0.0; r[j] = b[j]; }
+    ash__imp_jacobi(im, r, z);
+    memcpy(p, z, sizeof(double) * (size_t)n3);
+    rz = ash__imp_dot(r, z, n3);
+    for (it = 0; rr > tol * tol * bb; it++) {
+        double pq, alpha, beta, rz1;
+        if (it >= maxit)
+            return ash__imp_why(s, ASH_ERR_SOLVER, "CG did not converge in %d iterations (residual %.3g of %.3g)", it, sqrt(rr), sqrt(bb));
+        ash__imp_pmul(im, p, q);
+        pq = ash__imp_dot(p, q, n3);
+        if (!(pq > 0.0) || !ash__finite(pq))
+            return ash__imp_why(s, ASH_ERR_SOLVER, "the implicit matrix is not positive definite (CG: p'Ap = %g at iteration %d)", pq, it);
+        alpha = rz / pq;
+        for (j = 0; j < n3; j++) { x[j] += alpha * p[j]; r[j] -= alpha * q[j]; }
+        ash__imp_jacobi(im, r, z);
+        rz1 = ash__imp_dot(r, z, n3);
+        rr = ash__imp_dot(r, r, n3);
+        if (!ash__finite(rz1) || !ash__finite(rr))
+            return ash__imp_why(s, ASH_ERR_SOLVER, "CG produced a non-finite residual at iteration %d", it);
+        beta = rz1 / rz;
+        rz = rz1;
+        for (j = 0; j < n3; j++) p[j] = z[j] + beta * p[j];
+    }
+    im->cg_iterations += it;
+    return ASH_OK;
+}
+
+static ash_result ash__imp_prepare(ash_sheet *s, ash__implicit *im)
+{
+    im->cg_iterations = 0;
+    im->gmres_iterations = 0;
+#ifdef ASH_USE_CHOLMOD
+    if (!im->force_cg) return ash__imp_cholmod_factor(s, im);
+#endif
+    return ash__imp_cg_setup(s, im);
+}
+
+static ash_result ash__imp_apply(ash_sheet *s, ash__implicit *im, const double *r, double *z, double tol)
+{
+#ifdef ASH_USE_CHOLMOD
+    (void)tol;
+    if (!im->force_cg) return ash__imp_cholmod_solve(s, im, r, z);
+#endif
+    return ash__imp_cg(s, im, r, z, tol);
+}
+
+/* >>implicit fgmres */
+
+#define ASH__GMRES_RESTART 40 /* refined sheets seen need 15-30 iterations */
+#define ASH__GMRES_MAX 200
+#define ASH__INNER_TOL 0.1     /* PCG as GMRES's preconditioner: flexible GMRES allows it loose */
+
+static ash_result ash__imp_gmres_alloc(ash_sheet *s, ash__implicit *im)
+{
+    size_t n3 = 3 * (size_t)im->n, m = ASH__GMRES_RESTART, sz[7], off[7];
+    unsigned char *base;
+    if (im->kblock) return ASH_OK;
+    sz[0] = sizeof(double) * n3 * (m + 1); sz[1] = sizeof(double) * n3 * m;
+    sz[2] = sizeof(double) * (m + 1) * m; sz[3] = sizeof(double) * (m + 1);
+    sz[4] = sz[5] = sizeof(double) * m; sz[6] = sizeof(double) * n3;
+    base = ash__imp_block(s, sz, off, 7, &im->kblock_size);
+    if (!base) return ash__imp_why(s, ASH_ERR_NOMEM, "implicit: out of memory for GMRES");
+    im->kblock = base;
+    im->kv = (double *)(void *)(base + off[0]); im->kz = (double *)(void *)(base + off[1]);
+    im->kh = (double *)(void *)(base + off[2]); im->kg = (double *)(void *)(base + off[3]);
+    im->kc = (double *)(void *)(base + off[4]); im->ks = (double *)(void *)(base + off[5]);
+    im->kw = (double *)(void *)(base + off[6]);
+    return ASH_OK;
+}
+
+/* Applies the earlier Givens rotations to Hessenberg column j, then makes and applies the
+   one that zeroes H[j+1][j]; updates the residual vector g. */
+static void ash__imp_givens(ash__implicit *im, int j)
+{
+    int m = ASH__GMRES_RESTART, i;
+    double *H = im->kh, a, b, rr;
+#define ASH__H(r, c) H[(size_t)(r) * (size_t)m + (size_t)(c)]
+    for (i = 0; i < j; i++) {
+        double t = im->kc[i] * ASH__H(i, j) + im->ks[i] * ASH__H(i + 1, j);
+        ASH__H(i + 1, j) = -im->ks[i] * ASH__H(i, j) + im->kc[i] * ASH__H(i + 1, j);
+        ASH__H(i, j) = t;
+    }
+    a = ASH__H(j, j);
+    b = ASH__H(j + 1, j);
+    rr = sqrt(a * a + b * b);
+    im->kc[j] = rr > 0 ? a / rr : 1.0;
+    im->ks[j] = rr > 0 ? b / rr : 0.0;
+    ASH__H(j, j) = rr;
+    ASH__H(j + 1, j) = 0.0;
+    im->kg[j + 1] = -im->ks[j] * im->kg[j];
+    im->kg[j] = im->kc[j] * im->kg[j];
+#undef ASH__H
+}
+
+/* x += Z y with H y = g (upper triangular, first `cols` columns). */
+static void ash__imp_gmres_update(ash__implicit *im, int cols, double *x)
+{
+    int m = ASH__GMRES_RESTART, n3 = 3 * im->n, i, c, j;
+    double y[ASH__GMRES_RESTART];
+    for (i = cols - 1; i >= 0; i--) {
+        double t = im->kg[i];
+        for (c = i + 1; c < cols; c++) t -= im->kh[(size_t)i * (size_t)m + (size_t)c] * y[c];
+        y[i] = t / im->kh[(size_t)i * (size_t)m + (size_t)i];
+    }
+    for (c = 0; c < cols; c++)
+        for (j = 0; j < n3; j++) x[j] += y[c] * im->kz[(size_t)c * (size_t)n3 + (size_t)j];
+}
+
+/* One Arnoldi step of flexible GMRES: z_j = P^-1 v_j, w = J z_j orthogonalised against
+   v_0..v_j (modified Gram-Schmidt) into v_{j+1}. Flexible because P^-1 may be an inexact CG. */
+static ash_result ash__imp_arnoldi(ash_sheet *s, ash__implicit *im, int j)
+{
+    int m = ASH__GMRES_RESTART, n3 = 3 * im->n, i, e;
+    double *vj = im->kv + (size_t)j * (size_t)n3, *zj = im->kz + (size_t)j * (size_t)n3, *w = im->kv + (size_t)(j + 1) * (size_t)n3, hn;
+    ash_result r = ash__imp_apply(s, im, vj, zj, ASH__INNER_TOL);
+    if (r != ASH_OK) return r;
+    ash__imp_jmul(im, zj, w);
+    for (i = 0; i <= j; i++) {
+        const double *vi = im->kv + (size_t)i * (size_t)n3;
+        double hij = ash__imp_dot(w, vi, n3);
+        im->kh[(size_t)i * (size_t)m + (size_t)j] = hij;
+        for (e = 0; e < n3; e++) w[e] -= hij * vi[e];
+    }
+    hn = sqrt(ash__imp_dot(w, w, n3));
+    im->kh[(size_t)(j + 1) * (size_t)m + (size_t)j] = hn;
+    if (!ash__finite(hn)) return ash__imp_why(s, ASH_ERR_SOLVER, "GMRES produced a non-finite vector");
+    if (hn > 0) for (e = 0; e < n3; e++) w[e] /= hn;
+    return ASH_OK;
+}
+
+/* Solves J dv = b by restarted flexible GMRES right-preconditioned with P, from dv = 0 to
+   |b - J dv| <= 1e-10 |b|. Used when the sheet has one-sided springs onto free masses (a
+   refined sheet): there J is not symmetric and P only approximates it. */
+static ash_result ash__imp_gmres(ash_sheet *s, ash__implicit *im)
+{
+    int n3 = 3 * im->n, total = 0, j, e;
+    double bn = sqrt(ash__imp_dot(im->rhs, im->rhs, n3)), rn;
+    ash_result r = ash__imp_gmres_alloc(s, im);
+    if (r != ASH_OK) return r;
+    memset(im->dv, 0, sizeof(double) * (size_t)n3);
+    for (;;) {
+        ash__imp_jmul(im, im->dv, im->kw); /* residual of the current iterate */
+        for (e = 0; e < n3; e++) im->kv[e] = im->rhs[e] - im->kw[e];
+        rn = sqrt(ash__imp_dot(im->kv, im->kv, n3));
+        if (rn <= ASH__CG_TOL * bn) return ASH_OK;
+        if (total >= ASH__GMRES_MAX)
+            return ash__imp_why(s, ASH_ERR_SOLVER, "GMRES did not converge in %d iterations (residual %.3g of %.3g)", total, rn, bn);
+        for (e = 0; e < n3; e++) im->kv[e] /= rn;
+        memset(im->kg, 0, sizeof(double) * (ASH__GMRES_RESTART + 1));
+        im->kg[0] = rn;
+        for (j = 0; j < ASH__GMRES_RESTART && total < ASH__GMRES_MAX; j++, total++) {
+            r = ash__imp_arnoldi(s, im, j);
+            if (r != ASH_OK) return r;
+            ash__imp_givens(im, j);
+            im->gmres_iterations++;
+            if (fabs(im->kg[j + 1]) <= 0.1 * ASH__CG_TOL * bn) { j++; total++; break; }
+        }
+        ash__imp_gmres_update(im, j, im->dv);
+    }
+}
+
+/* dv for the assembled system: one solve with P where P is J (a uniform sheet, or the test
+   hook that takes one-sided ends as given), otherwise GMRES on J preconditioned by P. */
+static ash_result ash__imp_solve(ash_sheet *s, ash__implicit *im)
+{
+    ash_result r = ash__imp_prepare(s, im);
+    if (r != ASH_OK) return r;
+    if (!im->nonsym || im->border == ASH__BORDER_GIVEN) return ash__imp_apply(s, im, im->rhs, im->dv, ASH__CG_TOL);
+    return ash__imp_gmres(s, im);
+}
+
+/* >>implicit step */
+
+/* Writes v1 = v0 + dv and x1 = x0 + h v1 of every free mass into the other buffer. */
+static void ash__imp_write(ash_sheet *s, const ash__implicit *im, double h)
+{
+    ash__grid *g = &s->g;
+    const ash__buf *a = &g->buf[s->cur];
+    ash__buf *b = &g->buf[s->cur ^ 1];
+    int k;
+    for (k = 0; k < im->n; k++) {
+        size_t i = (size_t)im->node[k];
+        double vx = a->vx[i] + im->dv[3 * k], vy = a->vy[i] + im->dv[3 * k + 1], vz = a->vz[i] + im->dv[3 * k + 2];
+        b->vx[i] = vx; b->vy[i] = vy; b->vz[i] = vz;
+        b->x[i] = a->x[i] + vx * h;
+        b->y[i] = a->y[i] + vy * h;
+        b->z[i] = a->z[i] + vz * h;
+    }
+}
+
+/* One backward-Euler step of length h for every active point: reads g->buf[s->cur], writes
+   g->buf[s->cur ^ 1] for the free masses (clamped ones are left to ash__advance_clamps, which
+   the caller runs after). On failure nothing is written and s->err says why. */
+static ash_result ash__implicit_advance(ash_sheet *s, double t, double h)
+{
+    ash__implicit *im = ash__implicit_get(s);
+    ash_result r;
+    if (!im) return ash__imp_why(s, ASH_ERR_NOMEM, "implicit: out of memory for the solver state");
+    if (!ash__imp_key_matches(s, im)) {
+        r = ash__imp_build_pattern(s, im);
+        if (r != ASH_OK) return r;
+    }
+    r = ash__imp_clamp_targets(s, im, t, h);
+    if (r != ASH_OK) return r;
+    if (im->n == 0) return ASH_OK;
+    s->stats.spring_evals += ash__imp_assemble(s, im, t, h);
+    r = ash__imp_solve(s, im);
+    if (r != ASH_OK) return r;
+    ash__imp_write(s, im, h);
+    return ASH_OK;
+}
+
+
+/* >>implicit driver */
+
+/* From >>step, which calls into this section. */
+static int ash__find_creases(ash_sheet *s, const int32_t *list, int n, int lmin);
+static ash_result ash__refine_batch(ash_sheet *s, ash__batch *bt, int *full);
+static double ash__now(const ash_sheet *s);
+
+/* One implicit step of h from t over every active point. After it, as after an explicit
+   sub-step, clamps move, the collision hook and the split condition run on every point;
+   creases are refined and the step is re-run from the start state in buf[s->cur] (which the
+   step does not touch, and where the new masses were interpolated), until no crease is found.
+   The caller swaps the buffers. On failure s->err says why. */
+static ash_result ash__implicit_substep(ash_sheet *s, double t, double h)
+{
+    int redo = 0;
+    for (;;) {
+        ash__batch bt;
+        int full, n;
+        double c0, t0 = ash__now(s);
+        ash_result r = ash__implicit_advance(s, t, h);
+        if (r != ASH_OK) return r;
+        n = s->level_start[ASH_MAX_LEVEL + 1];
+        ash__advance_clamps(s, t, h);
+        c0 = ash__now(s);
+        ash__collide(s, s->g.active, n, t, h);
+        s->stats.step.collision += ash__now(s) - c0;
+        if (redo) s->stats.step.backup += c0 - t0;
+        s->stats.substeps++;
+        if (!s->desc.adaptive) return ASH_OK;
+        bt.ncand = ash__find_creases(s, s->g.active, n, 0);
+        if (bt.ncand == 0) return ASH_OK;
+        c0 = ash__now(s);
+        r = ash__refine_batch(s, &bt, &full);
+        s->stats.step.refinement += ash__now(s) - c0;
+        if (r != ASH_OK) return ash__imp_why(s, r, "refinement failed (%s)", ash_result_string(r));
+        s->stats.backups++;
+        redo = 1;
+    }
+}
+
+/* The implicit integrator's part of ash_step: `substeps` backward-Euler steps of T / substeps,
+   each committed (buffers swapped, bodies' poses kept) before the next. */
+static ash_result ash__implicit_step(ash_sheet *s)
+{
+    int n, N = s->desc.substeps;
+    double h = s->desc.time_step / N;
+    for (n = 0; n < N; n++) {
+        ash_result r = ash__implicit_substep(s, s->time + n * h, h);
+        if (r != ASH_OK) return r;
+        s->cur ^= 1;
+        ash__bodies_commit(s);
+    }
+    return ASH_OK;
+}
+
 /* >>step ------------------------------------------------------------------------------- */
 
 /* Collects into g.work the due masses below max_level whose split condition holds in the
@@ -3190,7 +4470,16 @@ ASHDEF ash_result ash_step(ash_sheet *s)
     r = ash__snapshot(s);
     if (r != ASH_OK) return ash__fail(s, r, "ash_step: no memory for the rollback snapshot");
     ash__begin_stats(s);
-    end = (int64_t)s->desc.substeps << s->desc.max_level;
+    if (s->desc.integrator == ASH_IMPLICIT_EULER) {
+        r = ash__implicit_step(s);
+        if (r != ASH_OK) {
+            char why[sizeof s->err];
+            memcpy(why, s->err, sizeof why);
+            ash__rollback(s);
+            return ash__fail(s, r, "ash_step: %s; the step was rolled back", why);
+        }
+    }
+    end = s->desc.integrator == ASH_IMPLICIT_EULER ? 0 : (int64_t)s->desc.substeps << s->desc.max_level;
     for (tau = 0; tau < end;) {
         r = ash__substep(s, tau, s->time);
         if (r != ASH_OK) {
@@ -3325,9 +4614,6 @@ static ash_result ash__validate_desc(const ash_desc *d, char *err, size_t errn)
     ASH__CHECK(d->thickness >= 0, ASH_ERR_RANGE, "desc: thickness must be >= 0 m");
     ASH__CHECK((int)d->rule == ASH_RULE_PAPER || (int)d->rule == ASH_RULE_CONSISTENT, ASH_ERR_RANGE, "desc: unknown rule %d", (int)d->rule);
     ASH__CHECK((int)d->integrator >= 0 && (int)d->integrator <= 2, ASH_ERR_RANGE, "desc: unknown integrator %d", (int)d->integrator);
-#ifndef ASH_USE_CHOLMOD
-    ASH__CHECK(d->integrator != ASH_IMPLICIT_EULER, ASH_ERR_UNAVAILABLE, "desc: the implicit integrator needs ASH_USE_CHOLMOD");
-#endif
     ASH__CHECK(!d->allocator.alloc == !d->allocator.free, ASH_ERR_NULL, "desc: allocator.alloc and allocator.free must both be set or both NULL");
     {
         double nu = sqrt(d->axis_u[0] * d->axis_u[0] + d->axis_u[1] * d->axis_u[1] + d->axis_u[2] * d->axis_u[2]);
@@ -3461,6 +4747,7 @@ ASHDEF void ash_destroy(ash_sheet *s)
     ash_allocator al;
     if (!s) return;
     al = s->al;
+    ash__implicit_free(s);
     ash__grid_free(&al, &s->g);
     ash__free(&al, s->snap_ij, sizeof(int32_t) * 2 * s->snap_cap);
     ash__free(&al, s->snap_state, sizeof(ash_real) * 6 * s->snap_cap);

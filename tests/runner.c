@@ -31,7 +31,7 @@ void test_note(const char *fmt, ...)
     printf("\n");
 }
 
-#define SUITES(X) X(core) X(physics) X(refine) X(errors) X(collide) X(determinism) X(hard)
+#define SUITES(X) X(core) X(physics) X(refine) X(errors) X(collide) X(determinism) X(hard) X(implicit)
 #define DECLARE(n) void suite_##n(void);
 SUITES(DECLARE)
 

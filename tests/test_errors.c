@@ -63,13 +63,8 @@ static void create_rejects_non_finite_and_out_of_range(void)
             case 8: d.max_level = ASH_MAX_LEVEL + 1; cases[n].code = ASH_ERR_RANGE; cases[n].what = "max_level too large"; break;
             case 9: d.max_level = -1; cases[n].code = ASH_ERR_RANGE; cases[n].what = "negative max_level"; break;
             case 10: d.stiffness = 1e7; d.substeps = 1; cases[n].code = ASH_ERR_UNSTABLE; cases[n].what = "unstable step"; break;
-            case 11: d.integrator = ASH_IMPLICIT_EULER; cases[n].code =
-#ifdef ASH_USE_CHOLMOD
-                ASH_OK;
-#else
-                ASH_ERR_UNAVAILABLE;
-#endif
-                cases[n].what = "implicit without CHOLMOD"; break;
+            case 11: d.integrator = ASH_IMPLICIT_EULER; cases[n].code = ASH_OK; /* CG when no CHOLMOD */
+                cases[n].what = "implicit accepted with or without CHOLMOD"; break;
             default: d.axis_u[0] = 2; cases[n].code = ASH_ERR_RANGE; cases[n].what = "axis not unit"; break;
             }
             s = NULL;

@@ -1,0 +1,765 @@
+/* Implicit (backward) Euler against physics: the discrete analytic solution of backward Euler,
+   hard cases where explicit Euler diverges (energy bounded by the work done on the sheet),
+   agreement with explicit Euler at small steps, momentum, reuse of the symbolic analysis,
+   the CG fallback and solver failures that leave the sheet unchanged.
+
+   This file compiles its own private copy of the implementation (ASH_STATIC: every function
+   static, so nothing clashes with impl.c) to reach the internal test hooks
+   ash__implicit_force_cg / ash__implicit_test_hooks and ash__accel (the clamp's force, for
+   the work it does). Build it with the same ASH_USE_CHOLMOD setting as the rest. */
+#if defined(__GNUC__)
+#pragma GCC diagnostic ignored "-Wunused-function" /* the static API this file does not call */
+#endif
+#define ASH_STATIC
+#define ADAPTIVE_SHEET_IMPLEMENTATION
+#include "adaptive_sheet.h"
+#include "test.h"
+#include <complex.h>
+#include <string.h>
+#include <stdlib.h>
+
+#ifdef ASH_USE_CHOLMOD
+#define SOLVERS 2 /* 0: CHOLMOD, 1: CG forced */
+#else
+#define SOLVERS 1 /* CG only */
+#endif
+static const char *solver_name(int cg) { return cg ? "CG" : "CHOLMOD"; }
+
+static ash_desc implicit_desc(void)
+{
+    ash_desc d = ash_desc_default();
+    d.integrator = ASH_IMPLICIT_EULER;
+    d.substeps = 1;
+    return d;
+}
+
+static int make(const ash_desc *d, int cg, ash_sheet **s)
+{
+    if (ash_create(d, s) != ASH_OK) return 0;
+    if (cg && ash__implicit_force_cg(*s, 1) != ASH_OK) { ash_destroy(*s); return 0; }
+    return 1;
+}
+
+static double total_energy(const ash_sheet *s)
+{
+    double k, g, e;
+    ash_energy(s, &k, &g, &e);
+    return k + g + e;
+}
+
+static int all_finite(const ash_sheet *s)
+{
+    ash_view v = ash_get_view(s);
+    int k;
+    for (k = 0; k < v.count; k++) {
+        int i = v.index[k];
+        if (!ash__finite(v.x[i] + v.y[i] + v.z[i] + v.vx[i] + v.vy[i] + v.vz[i])) return 0;
+    }
+    return 1;
+}
+
+/* ---- the breathing mode against backward Euler's discrete solution ---- */
+
+/* Entry (0,0) of B^n for a 2x2 matrix B, by its eigenvalues (independent of any stepping). */
+static double power00(double B[2][2], int n)
+{
+    double tr = B[0][0] + B[1][1], det = B[0][0] * B[1][1] - B[0][1] * B[1][0];
+    double complex disc = csqrt((double complex)(tr * tr - 4.0 * det));
+    double complex l1 = 0.5 * (tr + disc), l2 = 0.5 * (tr - disc);
+    double complex p1 = cpow(l1, n), p2 = cpow(l2, n);
+    return creal((p1 * (B[0][0] - l2) - p2 * (B[0][0] - l1)) / (l1 - l2));
+}
+
+/* A 2 x 2 sheet stretched radially by eps: per axis delta'' = -(4k/m) delta - (4c/m) delta'
+   (test_physics.c). Backward Euler's update is [[1, -h], [w2 h, 1 + g h]]^-1. The motion is
+   along the springs, whose directions do not turn, so the linearised step is exact up to
+   rounding (positions near 0.25 m carry ~5e-17 m). Returns simulated and analytic delta after
+   `steps` steps; *cont: the continuous solution, to show the test can tell them apart. */
+static void run_breathing(int cg, double h, int steps, double *sim, double *exact, double *cont)
+{
+    double L = 0.5, eps = 1e-4, x0 = 0.5 * L * eps, k, c, m, w2, g, det, B[2][2], wd;
+    ash_desc d = implicit_desc();
+    ash_sheet *s;
+    ash_view v;
+    int q, n;
+    d.nx = d.ny = 2;
+    d.size_x = d.size_y = L;
+    d.origin[0] = d.origin[1] = -0.5 * L;
+    d.gravity[2] = 0;
+    d.time_step = h;
+    d.max_level = 0;
+    d.adaptive = 0;
+    *sim = *exact = *cont = 1e300;
+    if (!make(&d, cg, &s)) return;
+    v = ash_get_view(s);
+    for (q = 0; q < 4; q++) {
+        double p[3];
+        p[0] = v.x[v.index[q]] * (1 + eps); p[1] = v.y[v.index[q]] * (1 + eps); p[2] = 0;
+        ash_set_point(s, q, p, NULL);
+    }
+    for (n = 0; n < steps; n++)
+        if (ash_step(s) != ASH_OK) { ash_destroy(s); return; }
+    v = ash_get_view(s);
+    *sim = v.x[v.index[3]] - 0.5 * L;
+    k = d.stiffness; c = d.damping; m = d.mass / 4;
+    w2 = 4 * k / m; g = 4 * c / m;
+    det = 1 + g * h + w2 * h * h;
+    B[0][0] = (1 + g * h) / det; B[0][1] = h / det; B[1][0] = -w2 * h / det; B[1][1] = 1 / det;
+    *exact = power00(B, steps) * x0;
+    wd = sqrt(w2 - 0.25 * g * g); /* underdamped: x0 e^{-g t/2} (cos wd t + g/(2 wd) sin wd t) */
+    *cont = x0 * exp(-0.5 * g * h * steps) * (cos(wd * h * steps) + 0.5 * g / wd * sin(wd * h * steps));
+    ash_destroy(s);
+}
+
+static void breathing_case(int cg)
+{
+    /* h = 2.5 ms is 5x the explicit bound of this sheet (omega h = 0.32); two sample times */
+    static const int counts[2] = {40, 150};
+    double h = 2.5e-3, x0 = 0.125 * 1e-4;
+    int t;
+    for (t = 0; t < 2; t++) {
+        double sim, exact, cont;
+        run_breathing(cg, h, counts[t], &sim, &exact, &cont);
+        test_note("%s, %d steps of %g s: delta simulated %.15g, backward Euler %.15g, continuous %.6g",
+                  solver_name(cg), counts[t], h, sim, exact, cont);
+        /* tolerance 1e-9 of the initial amplitude (1.25e-14 m): 200x the rounding seen */
+        ENSURE_NEAR(sim, exact, 1e-9 * x0);
+        ENSURE(fabs(exact - cont) > 1e3 * 1e-9 * x0); /* the test would see a wrong integrator */
+    }
+}
+
+static void decay_matches_backward_euler(void) { breathing_case(0); }
+static void cg_decay_matches_backward_euler(void) { breathing_case(1); }
+
+/* ---- hard cases ---- */
+
+/* Corner path: the anchor plus amp sin(2 pi freq t) along z. */
+typedef struct whip { double anchor[3], amp, freq; } whip;
+static void whip_path(void *user, double t, double p[3])
+{
+    const whip *w = (const whip *)user;
+    p[0] = w->anchor[0];
+    p[1] = w->anchor[1];
+    p[2] = w->anchor[2] + w->amp * sin(2 * ASH__PI * w->freq * t);
+}
+
+/* The whipped corner (0,0): grid index, kinetic + gravitational energy, and the force the
+   sheet's springs and dashpots exert on it (m a - m g + drag m v, from ash__accel). */
+static size_t corner(const ash_sheet *s) { return ash__idx(&s->g, 0, 0); }
+static double corner_energy(const ash_sheet *s)
+{
+    const ash__buf *b = &s->g.buf[s->cur];
+    size_t i = corner(s);
+    double m = s->g.mass[i];
+    return 0.5 * m * (b->vx[i] * b->vx[i] + b->vy[i] * b->vy[i] + b->vz[i] * b->vz[i]) -
+           m * (s->desc.gravity[0] * b->x[i] + s->desc.gravity[1] * b->y[i] + s->desc.gravity[2] * b->z[i]);
+}
+static void corner_spring_force(ash_sheet *s, double f[3])
+{
+    const ash__buf *b = &s->g.buf[s->cur];
+    size_t i = corner(s);
+    double a[3], m = s->g.mass[i], v[3];
+    int k;
+    if (s->desc.rule == ASH_RULE_CONSISTENT) { /* the leaf springs' force, scattered */
+        ash__spring_forces(s, b);
+        f[0] = s->g.fx[i]; f[1] = s->g.fy[i]; f[2] = s->g.fz[i];
+        return;
+    }
+    v[0] = b->vx[i]; v[1] = b->vy[i]; v[2] = b->vz[i];
+    ash__accel(s, b, i, s->g.level[i], s->time, a);
+    for (k = 0; k < 3; k++) f[k] = m * a[k] - m * s->desc.gravity[k] + s->desc.drag * m * v[k];
+}
+
+/* Power bound of the one-sided springs (refined sheets only). ash_energy counts a spring felt
+   by one mass as a quarter of k ext^2 and it acts on that mass alone, so it exchanges power
+   F . (v_p + v_q) / 2 (spring) and F_c . v_p (dashpot) with no energy store: the model
+   itself does not conserve this energy across level borders (explicit Euler at a small step
+   shows the same). Returns h * sum of |F| (|v_p| + |v_q|) over them, a bound of that work. */
+static double one_sided_bound(const ash_sheet *s, double h)
+{
+    const ash__grid *g = &s->g;
+    const ash__buf *b = &g->buf[s->cur];
+    double sum = 0;
+    int k, d;
+    if (s->desc.rule == ASH_RULE_CONSISTENT) return 0; /* leaf springs: every force has its reaction */
+    for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
+        size_t p = (size_t)g->active[k], q;
+        int l = g->level[p];
+        for (d = 0; d < ASH__DIRS; d++) {
+            double st[6], e[3], len, rate, vp, vq;
+            q = (size_t)((ptrdiff_t)p + s->off[l][d]);
+            if (g->level[q] == l || !ash__neighbour(s, b, p, l, d, st)) continue; /* mutual or outside */
+            e[0] = st[0] - b->x[p]; e[1] = st[1] - b->y[p]; e[2] = st[2] - b->z[p];
+            len = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+            if (!(len > 0)) continue;
+            rate = ((st[3] - b->vx[p]) * e[0] + (st[4] - b->vy[p]) * e[1] + (st[5] - b->vz[p]) * e[2]) / len;
+            vp = sqrt(b->vx[p] * b->vx[p] + b->vy[p] * b->vy[p] + b->vz[p] * b->vz[p]);
+            vq = sqrt(st[3] * st[3] + st[4] * st[4] + st[5] * st[5]);
+            sum += fabs(s->k[l] * (len - s->rest[l][d]) + s->c[l] * rate) * (vp + vq);
+        }
+    }
+    return sum * h;
+}
+
+typedef struct hard_result {
+    int steps_ok, finite, refinements;
+    double e0, worst_excess, work, bound, e_end; /* worst of E_n - E_0 - W_n - B_n over the run */
+    int64_t analyses;
+} hard_result;
+
+/* Runs `steps` steps. After each: the step returned ASH_OK, every point is finite, and
+   E_n - E_0 - W_n - B_n is recorded. W_n is the work done on the sheet by the whipping clamp
+   (if any): per step the change of the clamp mass's own kinetic + gravitational energy minus
+   F_s . dx, F_s the force of the sheet on it at the end of the step (the discrete work for
+   which backward Euler is dissipative: its energy balance is -F_s(x1) . dx plus negative
+   terms). B_n = 0 on a uniform sheet; on a refined one it bounds the work of the one-sided
+   springs (one_sided_bound). */
+static void run_hard(ash_sheet *s, int whipped, int steps, hard_result *res)
+{
+    int n;
+    memset(res, 0, sizeof *res);
+    res->e0 = res->e_end = total_energy(s);
+    res->finite = 1;
+    for (n = 0; n < steps; n++) {
+        const ash__buf *b = &s->g.buf[s->cur];
+        size_t i = corner(s);
+        double x0[3], f[3], ec0 = whipped ? corner_energy(s) : 0, ex;
+        x0[0] = b->x[i]; x0[1] = b->y[i]; x0[2] = b->z[i];
+        if (ash_step(s) != ASH_OK) { test_note("step %d: %s", n, ash_last_error(s)); break; }
+        if (!all_finite(s)) { res->finite = 0; break; }
+        if (whipped) {
+            double dx[3];
+            b = &s->g.buf[s->cur];
+            i = corner(s);
+            dx[0] = b->x[i] - x0[0]; dx[1] = b->y[i] - x0[1]; dx[2] = b->z[i] - x0[2];
+            corner_spring_force(s, f);
+            res->work += corner_energy(s) - ec0 - (f[0] * dx[0] + f[1] * dx[1] + f[2] * dx[2]);
+        }
+        res->bound += one_sided_bound(s, s->desc.time_step / s->desc.substeps);
+        res->e_end = total_energy(s);
+        ex = res->e_end - res->e0 - res->work - res->bound;
+        if (ex > res->worst_excess) res->worst_excess = ex;
+        if (!(res->e_end < 1e6)) { res->finite = 0; break; } /* blown up (the sheets hold < 100 J) */
+        res->steps_ok++;
+    }
+    res->refinements = (int)ash_get_stats(s).refinements_sum;
+    res->analyses = ash_get_stats(s).solver_analyses;
+}
+
+/* The control: explicit Euler with the same desc and step (stability check off) diverges. */
+static int explicit_diverges(ash_desc d, void (*setup)(ash_sheet *, whip *), whip *w, int steps)
+{
+    ash_sheet *s;
+    int n, diverged = 0;
+    d.integrator = ASH_EXPLICIT_EULER;
+    d.check_stability = 0;
+    if (ash_create(&d, &s) != ASH_OK) return 0;
+    setup(s, w);
+    for (n = 0; n < steps && !diverged; n++) {
+        ash_result r = ash_step(s);
+        diverged = r == ASH_ERR_DIVERGED || (r == ASH_OK && !all_finite(s));
+    }
+    ash_destroy(s);
+    return diverged;
+}
+
+/* Scenes: hanging from the two top corners; free and stretched 50 % about its centre (with a
+   small out-of-plane ripple so it may crumple); hanging from corner (0,0) that whips. */
+static void setup_hanging(ash_sheet *s, whip *w)
+{
+    (void)w;
+    ash_clamp(s, 0, s->desc.ny - 1, NULL, NULL);
+    ash_clamp(s, s->desc.nx - 1, s->desc.ny - 1, NULL, NULL);
+}
+static void setup_stretched(ash_sheet *s, whip *w)
+{
+    ash_view v = ash_get_view(s);
+    int k;
+    (void)w;
+    for (k = 0; k < v.count; k++) {
+        double p[3], u, t;
+        ash_view_uv(&v, k, &u, &t);
+        p[0] = 0.5 + 1.5 * (v.x[v.index[k]] - 0.5);
+        p[1] = 0.5 + 1.5 * (v.y[v.index[k]] - 0.5);
+        p[2] = 0.01 * sin(7.0 * u + 3.0 * t);
+        ash_set_point(s, k, p, NULL);
+    }
+}
+static void setup_whipped(ash_sheet *s, whip *w)
+{
+    const ash__buf *b = &s->g.buf[s->cur];
+    size_t i = corner(s);
+    w->anchor[0] = b->x[i]; w->anchor[1] = b->y[i]; w->anchor[2] = b->z[i];
+    w->amp = 0.2;
+    w->freq = 5.0;
+    ash_clamp(s, 0, 0, whip_path, w);
+}
+
+/* One hard case, 1,000 steps, with each solver compiled in and refinement off and on; first
+   the control: explicit Euler diverges on it. With refinement on: the consistent rule (the
+   paper rule adds mass at every refinement, which changes the energy by itself), max_level 2
+   with CHOLMOD; max_level 1 and 300 steps with CG (GMRES preconditioned by an inner CG is
+   slow; refined_borders covers deeper borders with CG). */
+static void hard_case(const char *name, ash_desc d, void (*setup)(ash_sheet *, whip *), int whipped)
+{
+    int cg, adaptive;
+    whip w;
+    ENSURE_MSG(explicit_diverges(d, setup, &w, 1000), "%s: explicit Euler did not diverge: not a hard case", name);
+    for (adaptive = 0; adaptive < 2; adaptive++)
+        for (cg = 0; cg < SOLVERS; cg++) {
+            ash_sheet *s;
+            hard_result res;
+            int use_cg = SOLVERS == 1 ? 1 : cg, steps = adaptive && use_cg ? 300 : 1000;
+            double tol;
+            d.adaptive = adaptive;
+            if (adaptive) { d.rule = ASH_RULE_CONSISTENT; d.max_level = use_cg ? 1 : 2; }
+            ENSURE(make(&d, use_cg, &s));
+            setup(s, &w);
+            run_hard(s, whipped, steps, &res);
+            tol = 1e-9 * (fabs(res.e0) + fabs(res.work) + res.bound) + 1e-12;
+            test_note("%s, %s, refinement %s: %d steps, E %.6g -> %.6g J, clamp work %.4g J, one-sided bound %.3g J, "
+                      "worst excess %.3g J (tolerance %.2g), %d refinements, %lld analyses",
+                      name, solver_name(use_cg), adaptive ? "on" : "off", res.steps_ok, res.e0, res.e_end, res.work,
+                      res.bound, res.worst_excess, tol, res.refinements, (long long)res.analyses);
+            ENSURE_MSG(res.steps_ok == steps && res.finite, "%s: stopped at step %d", name, res.steps_ok);
+            ENSURE_MSG(res.worst_excess <= tol, "%s: energy rose %.3g J above start + work", name, res.worst_excess);
+            ash_destroy(s);
+        }
+}
+
+static void hard_stiff_k1e4(void)
+{
+    ash_desc d = implicit_desc();
+    d.stiffness = 1e4; /* 100 x the default example, at T = 1/60 s in one step */
+    hard_case("k = 1e4", d, setup_hanging, 0);
+}
+
+static void hard_step_10x_explicit_bound(void)
+{
+    ash_desc d = implicit_desc(), e = ash_desc_default();
+    double bound = ash_stable_substep(&e);
+    d.time_step = 10.0 * bound;
+    test_note("explicit bound %.4g s; implicit step %.4g s", bound, d.time_step);
+    hard_case("10 x explicit bound", d, setup_hanging, 0);
+}
+
+static void hard_stretched_50_percent(void)
+{
+    ash_desc d = implicit_desc();
+    hard_case("stretched 50 %", d, setup_stretched, 0);
+}
+
+static void hard_whipped_corner(void)
+{
+    ash_desc d = implicit_desc();
+    hard_case("corner whipped 0.2 m at 5 Hz", d, setup_whipped, 1);
+}
+
+/* ---- agreement with explicit Euler ---- */
+
+/* Hanging sheet, no adaptive refinement (optionally a band refined to level 1, so explicit
+   runs multirate and implicit solves the one-sided border springs), both integrators at
+   level-0 sub-step T / substeps for `steps` steps: both are first order, so the largest
+   position difference must be small and halve with the step. */
+static double max_difference(int substeps, int refined, int steps)
+{
+    ash_desc d = ash_desc_default();
+    ash_sheet *se, *si;
+    ash_view ve, vi;
+    double worst = 0;
+    int n, k;
+    d.adaptive = 0;
+    d.substeps = substeps;
+    if (ash_create(&d, &se) != ASH_OK) return 1e300;
+    d.integrator = ASH_IMPLICIT_EULER;
+    if (ash_create(&d, &si) != ASH_OK) return 1e300;
+    if (refined && (ash_refine_region(se, 0.3, 0.0, 0.6, 1.0, 1) != ASH_OK || ash_refine_region(si, 0.3, 0.0, 0.6, 1.0, 1) != ASH_OK))
+        return 1e300;
+    setup_hanging(se, NULL);
+    setup_hanging(si, NULL);
+    for (n = 0; n < steps; n++)
+        if (ash_step(se) != ASH_OK || ash_step(si) != ASH_OK) worst = 1e300;
+    ve = ash_get_view(se);
+    vi = ash_get_view(si);
+    for (k = 0; k < ve.count; k++) {
+        int i = ve.index[k];
+        double dx = ve.x[i] - vi.x[i], dy = ve.y[i] - vi.y[i], dz = ve.z[i] - vi.z[i];
+        double e = sqrt(dx * dx + dy * dy + dz * dz);
+        if (e > worst) worst = e;
+    }
+    ash_destroy(se);
+    ash_destroy(si);
+    return worst;
+}
+
+static void agrees_with_explicit_at_small_steps(void)
+{
+    ash_desc d = ash_desc_default();
+    ash_sheet *s;
+    int n0, refined;
+    ENSURE_OK(ash_create(&d, &s));
+    n0 = ash_get_desc(s).substeps; /* the smallest stable count for explicit */
+    ash_destroy(s);
+    for (refined = 0; refined < 2; refined++) {
+        /* uniform: 0.5 s, the sheet falls and swings ~0.5 m, the integrators differ by ~3 mm at
+           T / (8 n0) = 70 us. Refined: 5 steps (83 ms), differences ~0.1 mm: over 0.5 s the
+           refined sheet is sensitive enough that explicit is not yet in its asymptotic range
+           at these steps (its own error drops 7x, not 2x, from 4 n0 to 8 n0) */
+        int steps = refined ? 5 : 30;
+        double d1 = max_difference(4 * n0, refined, steps), d2 = max_difference(8 * n0, refined, steps);
+        test_note("%s, %d steps: sub-steps %d: max |x_explicit - x_implicit| %.4g m; %d: %.4g m (ratio %.3f)",
+                  refined ? "band refined to level 1" : "uniform", steps, 4 * n0, d1, 8 * n0, d2, d1 / d2);
+        ENSURE(d2 < (refined ? 2e-4 : 5e-3));
+        ENSURE(d1 / d2 > 1.8 && d1 / d2 < 2.2); /* first order, to the same limit */
+    }
+}
+
+/* ---- momentum and dissipation ---- */
+
+static void free_sheet_conserves_momentum(void)
+{
+    int cg;
+    for (cg = 0; cg < SOLVERS; cg++) {
+        ash_desc d = implicit_desc();
+        ash_sheet *s;
+        ash_view v;
+        double p0[3], p1[3], prev, e;
+        int k, n, use_cg = SOLVERS == 1 ? 1 : cg;
+        d.gravity[2] = 0;
+        d.adaptive = 0;
+        ENSURE(make(&d, use_cg, &s));
+        v = ash_get_view(s);
+        for (k = 0; k < v.count; k++) {
+            double vel[3];
+            vel[0] = 0.3 * sin(1.7 * k); vel[1] = 0.2 * cos(0.9 * k); vel[2] = 0.5 * sin(0.37 * k * k);
+            ash_set_point(s, k, NULL, vel);
+        }
+        ash_momentum(s, p0);
+        prev = total_energy(s);
+        for (n = 0; n < 60; n++) {
+            ENSURE_OK(ash_step(s));
+            e = total_energy(s);
+            ENSURE_MSG(e <= prev * (1 + 1e-12), "%s: energy grew at step %d: %g -> %g", solver_name(use_cg), n, prev, e);
+            prev = e;
+        }
+        ash_momentum(s, p1);
+        test_note("%s: momentum drift %.3g %.3g %.3g kg m/s, energy -> %.4g J", solver_name(use_cg),
+                  p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2], prev);
+        /* the matrix's rows sum to the mass (springs cancel), so momentum moves only by the
+           solver's error: rounding with CHOLMOD, a 1e-10 relative residual with CG */
+        ENSURE_NEAR(p1[0], p0[0], use_cg ? 1e-9 : 1e-13);
+        ENSURE_NEAR(p1[1], p0[1], use_cg ? 1e-9 : 1e-13);
+        ENSURE_NEAR(p1[2], p0[2], use_cg ? 1e-9 : 1e-13);
+        ash_destroy(s);
+    }
+}
+
+/* ---- solver bookkeeping ---- */
+
+static void symbolic_analysis_reused(void)
+{
+    int cg;
+    for (cg = 0; cg < SOLVERS; cg++) {
+        ash_desc d = implicit_desc();
+        ash_sheet *s;
+        ash_stats st;
+        int n, use_cg = SOLVERS == 1 ? 1 : cg;
+        d.adaptive = 0;
+        d.substeps = 2;
+        ENSURE(make(&d, use_cg, &s));
+        setup_hanging(s, NULL);
+        for (n = 0; n < 50; n++) ENSURE_OK(ash_step(s));
+        st = ash_get_stats(s);
+        test_note("%s: after 50 steps of 2 sub-steps: %lld analyses, %lld factorisations", solver_name(use_cg),
+                  (long long)st.solver_analyses, (long long)st.solver_factorizations);
+        ENSURE(st.solver_analyses == 1);
+        ENSURE(st.solver_factorizations == 100);
+        ENSURE_OK(ash_refine_region(s, 0.4, 0.4, 0.6, 0.6, 2));
+        ENSURE_OK(ash_step(s));
+        ENSURE(ash_get_stats(s).solver_analyses == 2);
+        for (n = 0; n < 10; n++) ENSURE_OK(ash_step(s));
+        ENSURE(ash_get_stats(s).solver_analyses == 2);
+        ENSURE_OK(ash_unclamp(s, 0, d.ny - 1)); /* a clamp change alters the unknowns too */
+        ENSURE_OK(ash_step(s));
+        ENSURE(ash_get_stats(s).solver_analyses == 3);
+        ENSURE(ash_get_stats(s).solver_factorizations == 100 + 2 * 12);
+        ash_destroy(s);
+    }
+}
+
+/* Adaptive run: every refinement re-runs the step and forces a new analysis; the crease
+   check runs on every active point after each step. */
+static void refinement_redoes_step_and_analysis(void)
+{
+    int cg;
+    for (cg = 0; cg < SOLVERS; cg++) {
+        ash_desc d = implicit_desc();
+        ash_sheet *s;
+        ash_stats st;
+        whip w;
+        int n, use_cg = SOLVERS == 1 ? 1 : cg;
+        ENSURE(make(&d, use_cg, &s));
+        setup_whipped(s, &w);
+        for (n = 0; n < 30; n++) ENSURE_OK(ash_step(s));
+        st = ash_get_stats(s);
+        test_note("%s: %lld refinements, %lld backups (re-run steps), %lld analyses, %lld factorisations, finest %d, "
+                  "%d points", solver_name(use_cg), (long long)st.refinements_sum, (long long)st.backups_sum,
+                  (long long)st.solver_analyses, (long long)st.solver_factorizations, st.finest_level, st.active_points);
+        ENSURE(st.refinements_sum > 0);
+        ENSURE(st.backups_sum > 0);
+        /* one analysis at the start and one per re-run (each follows a refinement) */
+        ENSURE(st.solver_analyses == 1 + st.backups_sum);
+        ENSURE(st.solver_factorizations == 30 + st.backups_sum);
+        ENSURE(all_finite(s));
+        ash_destroy(s);
+    }
+}
+
+#ifdef ASH_USE_CHOLMOD
+/* CG (forced) and CHOLMOD take the same step from the same state: a free sheet stretched 50 %
+   (no clamp, no time dependence) after 20 CHOLMOD steps, copied into a CG sheet, one step each.
+   Uniform (one solve) and with a band at level 2 (GMRES, preconditioned by CHOLMOD or by CG).
+   They agree within 1e-9 m and 1e-7 m/s: CG and GMRES stop at a 1e-10 relative residual. */
+static void cg_matches_cholmod(void)
+{
+    int refined;
+    for (refined = 0; refined < 2; refined++) {
+        ash_desc d = implicit_desc();
+        ash_sheet *a, *b;
+        ash_view va, vb;
+        double dx = 0, dv = 0;
+        int n, k;
+        d.adaptive = 0;
+        ENSURE(make(&d, 0, &a));
+        ENSURE(make(&d, 1, &b));
+        if (refined) {
+            ENSURE_OK(ash_refine_region(a, 0.3, 0.0, 0.6, 1.0, 1));
+            ENSURE_OK(ash_refine_region(a, 0.3, 0.0, 0.6, 1.0, 2));
+            ENSURE_OK(ash_refine_region(b, 0.3, 0.0, 0.6, 1.0, 1));
+            ENSURE_OK(ash_refine_region(b, 0.3, 0.0, 0.6, 1.0, 2));
+        }
+        setup_stretched(a, NULL);
+        for (n = 0; n < 20; n++) ENSURE_OK(ash_step(a));
+        va = ash_get_view(a);
+        vb = ash_get_view(b);
+        ENSURE(va.count == vb.count);
+        for (k = 0; k < va.count; k++) {
+            int i = va.index[k];
+            double p[3], v[3];
+            ENSURE(vb.index[k] == i);
+            p[0] = va.x[i]; p[1] = va.y[i]; p[2] = va.z[i];
+            v[0] = va.vx[i]; v[1] = va.vy[i]; v[2] = va.vz[i];
+            ENSURE_OK(ash_set_point(b, k, p, v));
+        }
+        ENSURE_OK(ash_step(a));
+        ENSURE_OK(ash_step(b));
+        va = ash_get_view(a);
+        vb = ash_get_view(b);
+        for (k = 0; k < va.count; k++) {
+            int i = va.index[k];
+            double ex = fabs(va.x[i] - vb.x[i]) + fabs(va.y[i] - vb.y[i]) + fabs(va.z[i] - vb.z[i]);
+            double ev = fabs(va.vx[i] - vb.vx[i]) + fabs(va.vy[i] - vb.vy[i]) + fabs(va.vz[i] - vb.vz[i]);
+            if (ex > dx) dx = ex;
+            if (ev > dv) dv = ev;
+        }
+        test_note("%s, %d points: one step from the same state: max |x_CHOLMOD - x_CG| %.3g m, |v| %.3g m/s; "
+                  "CG iterations %d, GMRES iterations %d (CHOLMOD) %d (CG)", refined ? "band at level 2" : "uniform",
+                  va.count, dx, dv, b->implicit->cg_iterations, a->implicit->gmres_iterations, b->implicit->gmres_iterations);
+        ENSURE(refined == (a->implicit->gmres_iterations > 0));
+        ENSURE(dx < 1e-9);
+        ENSURE(dv < 1e-7);
+        ash_destroy(a);
+        ash_destroy(b);
+    }
+}
+#endif
+
+/* Two identical runs give identical states, bit for bit. */
+static void deterministic(void)
+{
+    int cg;
+    for (cg = 0; cg < SOLVERS; cg++) {
+        uint64_t h[2];
+        int r, n, use_cg = SOLVERS == 1 ? 1 : cg;
+        for (r = 0; r < 2; r++) {
+            ash_desc d = implicit_desc();
+            ash_sheet *s;
+            whip w;
+            ENSURE(make(&d, use_cg, &s));
+            setup_whipped(s, &w);
+            for (n = 0; n < 20; n++) ENSURE_OK(ash_step(s));
+            h[r] = ash_state_hash(s);
+            ash_destroy(s);
+        }
+        ENSURE(h[0] == h[1]);
+    }
+}
+
+/* ---- refined borders ---- */
+
+/* A hanging sheet with a patch refined to level 2 (borders 0-1 and 1-2) and to level 3, at
+   h = 1/60 s, both rules. The issue's first plan (one-sided ends taken as given: the test hook)
+   diverges; the exact step (GMRES on the one-sided Jacobian) stays finite with the energy
+   bound of run_hard. Steps: 1,000 with CHOLMOD (300 for the level-3 patch), 150 with CG
+   (GMRES over an inner CG is slow); the control blows up within tens of steps. */
+static void refined_borders_stay_stable(void)
+{
+    int rule, top, cg, given;
+    for (rule = 0; rule < 2; rule++)
+        for (top = 2; top <= 3; top++)
+            for (cg = 0; cg < SOLVERS; cg++)
+                for (given = 1; given >= 0; given--) {
+                    ash_desc d = implicit_desc();
+                    ash_sheet *s;
+                    hard_result res;
+                    int l, use_cg = SOLVERS == 1 ? 1 : cg, steps = use_cg ? 150 : top == 3 ? 300 : 1000;
+                    if ((use_cg && top == 3) || (given && (top == 3 || cg))) continue; /* one control per rule */
+                    d.adaptive = 0;
+                    d.rule = rule ? ASH_RULE_CONSISTENT : ASH_RULE_PAPER;
+                    ENSURE(make(&d, use_cg, &s));
+                    for (l = 1; l <= top; l++) ENSURE_OK(ash_refine_region(s, 0.3, 0.3, 0.6, 0.6, l));
+                    ENSURE_OK(ash__implicit_test_hooks(s, 0, 0, given));
+                    setup_hanging(s, NULL);
+                    run_hard(s, 0, given ? 1000 : steps, &res);
+                    test_note("%s rule, patch to level %d, %s, %s: %d steps%s, E %.4g -> %.4g J, bound %.3g J, worst excess %.3g J",
+                              rule ? "consistent" : "paper", top, solver_name(use_cg), given ? "ends given (issue's plan)" : "exact",
+                              res.steps_ok, res.finite ? "" : " (non-finite)", res.e0, res.e_end, res.bound, res.worst_excess);
+                                    if (given) ENSURE_MSG(!res.finite, "the control did not diverge");
+                    else {
+                        ENSURE(res.steps_ok == steps && res.finite);
+                        ENSURE(res.worst_excess <= 1e-9 * (fabs(res.e0) + res.bound) + 1e-12);
+                    }
+                    ash_destroy(s);
+                }
+}
+
+/* ---- failures ---- */
+
+/* A matrix made indefinite (mass term negated by the test hook), or CG capped at 1 iteration,
+   returns ASH_ERR_SOLVER with the sheet exactly as before; clearing the hook, the step runs. */
+static void solver_failure_leaves_state_unchanged(void)
+{
+    int cg, mode;
+    for (cg = 0; cg < SOLVERS; cg++)
+        for (mode = 0; mode < 3; mode++) {
+            ash_desc d = implicit_desc();
+            ash_sheet *s;
+            uint64_t h;
+            double t;
+            int n, use_cg = SOLVERS == 1 ? 1 : cg;
+            if (mode == 2 && !use_cg) continue;
+            ENSURE(make(&d, use_cg, &s));
+            if (mode == 1) setup_stretched(s, NULL); /* transverse stiffness: diagonal blocks stay PD */
+            else setup_hanging(s, NULL);
+            for (n = 0; n < 5; n++) ENSURE_OK(ash_step(s));
+            h = ash_state_hash(s);
+            t = ash_time(s);
+            ENSURE_OK(ash__implicit_test_hooks(s, mode < 2, mode == 2 ? 1 : 0, 0));
+            ENSURE_MSG(ash_step(s) == ASH_ERR_SOLVER, "%s mode %d", solver_name(use_cg), mode);
+            test_note("%s, %s: %s", solver_name(use_cg),
+                      mode == 0 ? "mass negated" : mode == 1 ? "mass negated, stretched" : "CG capped", ash_last_error(s));
+            ENSURE(ash_state_hash(s) == h);
+            ENSURE(ash_time(s) == t);
+            ENSURE(strstr(ash_last_error(s), "rolled back") != NULL);
+            ENSURE(strstr(ash_last_error(s), mode == 2 ? "converge" : "positive definite") != NULL);
+            ENSURE_OK(ash__implicit_test_hooks(s, 0, 0, 0));
+            ENSURE_OK(ash_step(s));
+            ENSURE(ash_state_hash(s) != h);
+            ash_destroy(s);
+        }
+}
+
+/* Counting allocator that fails once its countdown reaches 0 (as in test_errors.c). */
+typedef struct { long countdown; long live; } fail_alloc;
+static void *fa_alloc(void *u, size_t n)
+{
+    fail_alloc *f = (fail_alloc *)u;
+    void *p;
+    if (f->countdown == 0) return NULL;
+    if (f->countdown > 0) f->countdown--;
+    p = malloc(n);
+    if (p) f->live++;
+    return p;
+}
+static void fa_free(void *u, void *p, size_t n)
+{
+    fail_alloc *f = (fail_alloc *)u;
+    (void)n;
+    if (!p) return;
+    f->live--;
+    free(p);
+}
+
+/* Allocation failure at every allocation of the implicit path (solver state, pattern, block
+   map, spring ends, clamps, GMRES workspace; refinements and regenerations in between): each
+   returns ASH_ERR_NOMEM with the state unchanged, and nothing leaks. (CHOLMOD's own
+   allocations do not go through the allocator.) */
+static void implicit_allocation_failure(void)
+{
+    int cg, failures = 0;
+    for (cg = 0; cg < SOLVERS; cg++) {
+        long n;
+        for (n = 0; n < 400; n++) {
+            fail_alloc fa = {-1, 0};
+            ash_desc d = implicit_desc();
+            ash_sheet *s = NULL;
+            ash_result r = ASH_OK;
+            uint64_t h = 0;
+            int k, i, use_cg = SOLVERS == 1 ? 1 : cg;
+            d.allocator.alloc = fa_alloc; d.allocator.free = fa_free; d.allocator.user = &fa;
+            d.split_angle = 5; d.split_angle_step = 2; /* refines fast, to level 3 */
+            d.nx = d.ny = 5;
+            ENSURE(make(&d, use_cg, &s));
+            for (i = 0; i < 5; i++) ash_clamp(s, i, 4, NULL, NULL);
+            fa.countdown = n;
+            for (k = 0; k < 20 && r == ASH_OK; k++) {
+                h = ash_state_hash(s);
+                r = ash_step(s);
+            }
+            if (r == ASH_OK) { ash_destroy(s); ENSURE(fa.live == 0); break; }
+            ENSURE_MSG(r == ASH_ERR_NOMEM, "%s, allocation %ld: %s", solver_name(use_cg), n, ash_last_error(s));
+            ENSURE_MSG(ash_state_hash(s) == h, "step failing at allocation %ld changed the state", n);
+            fa.countdown = -1; /* memory is back: the same step now succeeds */
+            ENSURE_MSG(ash_step(s) == ASH_OK, "no recovery after failure at allocation %ld: %s", n, ash_last_error(s));
+            ash_destroy(s);
+            ENSURE_MSG(fa.live == 0, "leak after failure at allocation %ld", n);
+            failures++;
+        }
+    }
+    test_note("%d injected allocation failures: each returned NOMEM, no leak, state intact", failures);
+    ENSURE(failures >= 10);
+}
+
+/* The implicit integrator is accepted with or without CHOLMOD, and substeps = 0 means 1. */
+static void implicit_accepted_without_cholmod(void)
+{
+    ash_desc d = ash_desc_default();
+    ash_sheet *s;
+    d.integrator = ASH_IMPLICIT_EULER;
+    ENSURE_OK(ash_create(&d, &s));
+    ENSURE(ash_get_desc(s).substeps == 1);
+    ENSURE_OK(ash_step(s));
+    ash_destroy(s);
+}
+
+TEST_SUITE(implicit)
+{
+    TEST(decay_matches_backward_euler);
+    TEST(cg_decay_matches_backward_euler);
+    TEST(hard_stiff_k1e4);
+    TEST(hard_step_10x_explicit_bound);
+    TEST(hard_stretched_50_percent);
+    TEST(hard_whipped_corner);
+    TEST(agrees_with_explicit_at_small_steps);
+    TEST(free_sheet_conserves_momentum);
+    TEST(symbolic_analysis_reused);
+    TEST(refinement_redoes_step_and_analysis);
+    TEST(refined_borders_stay_stable);
+#ifdef ASH_USE_CHOLMOD
+    TEST(cg_matches_cholmod);
+#endif
+    TEST(deterministic);
+    TEST(solver_failure_leaves_state_unchanged);
+    TEST(implicit_accepted_without_cholmod);
+    TEST(implicit_allocation_failure);
+}
