@@ -3168,6 +3168,8 @@ struct ash__implicit {
     /* test hooks: force CG, negate the mass term (an indefinite matrix), cap CG iterations,
        one-sided springs as the issue first planned */
     int force_cg, negate_mass, cg_max_iter, border;
+    int track_energy;                 /* test hook: sum the energy refinement adds into refine_energy */
+    double refine_energy;             /* J: energy change of the start states at refinements */
     int cg_iterations, gmres_iterations; /* of the last step (CG: summed over its solves) */
 #ifdef ASH_USE_CHOLMOD
     cholmod_common cm;
@@ -3254,7 +3256,8 @@ static ash_result ash__implicit_force_cg(ash_sheet *s, int on)
 }
 
 /* Test hooks: negate_mass makes the matrix -M + ... (indefinite); cg_max_iter > 0 caps CG;
-   border_given assembles one-sided springs as the issue first planned (unstable). */
+   border_given assembles one-sided springs as the issue first planned (unstable);
+   track_energy sums the energy refinements add into im->refine_energy. */
 static ash_result ash__implicit_test_hooks(ash_sheet *s, int negate_mass, int cg_max_iter, int border_given)
 {
     ash__implicit *im = ash__implicit_get(s);
@@ -4276,6 +4279,15 @@ static int ash__find_creases(ash_sheet *s, const int32_t *list, int n, int lmin)
 static ash_result ash__refine_batch(ash_sheet *s, ash__batch *bt, int *full);
 static double ash__now(const ash_sheet *s);
 
+/* Total energy of the start state (for the track_energy test hook): refinement under either
+   rule changes it by itself (new masses, re-lumped masses, split springs). */
+static double ash__imp_energy(const ash_sheet *s)
+{
+    double k, g, e;
+    ash_energy(s, &k, &g, &e);
+    return k + g + e;
+}
+
 /* One implicit step of h from t over every active point. After it, as after an explicit
    sub-step, clamps move, the collision hook and the split condition run on every point;
    creases are refined and the step is re-run from the start state in buf[s->cur] (which the
@@ -4301,9 +4313,11 @@ static ash_result ash__implicit_substep(ash_sheet *s, double t, double h)
         bt.ncand = ash__find_creases(s, s->g.active, n, 0);
         if (bt.ncand == 0) return ASH_OK;
         c0 = ash__now(s);
+        if (s->implicit->track_energy) s->implicit->refine_energy -= ash__imp_energy(s);
         r = ash__refine_batch(s, &bt, &full);
         s->stats.step.refinement += ash__now(s) - c0;
         if (r != ASH_OK) return ash__imp_why(s, r, "refinement failed (%s)", ash_result_string(r));
+        if (s->implicit->track_energy) s->implicit->refine_energy += ash__imp_energy(s);
         s->stats.backups++;
         redo = 1;
     }

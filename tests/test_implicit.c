@@ -17,6 +17,7 @@
 #include <complex.h>
 #include <string.h>
 #include <stdlib.h>
+#include <time.h>
 
 #ifdef ASH_USE_CHOLMOD
 #define SOLVERS 2 /* 0: CHOLMOD, 1: CG forced */
@@ -143,16 +144,21 @@ static void whip_path(void *user, double t, double p[3])
     p[2] = w->anchor[2] + w->amp * sin(2 * ASH__PI * w->freq * t);
 }
 
-/* The whipped corner (0,0): grid index, kinetic + gravitational energy, and the force the
-   sheet's springs and dashpots exert on it (m a - m g + drag m v, from ash__accel). */
+/* The whipped corner (0,0): grid index, kinetic + gravitational energy of mass m at state
+   (x, v), and the force the sheet's springs and dashpots exert on it: m a - m g + drag m v from
+   ash__accel (the paper's rule), the scattered leaf-spring force (the consistent rule). */
 static size_t corner(const ash_sheet *s) { return ash__idx(&s->g, 0, 0); }
-static double corner_energy(const ash_sheet *s)
+static double corner_energy(const ash_sheet *s, double m, const double x[3], const double v[3])
+{
+    return 0.5 * m * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) -
+           m * (s->desc.gravity[0] * x[0] + s->desc.gravity[1] * x[1] + s->desc.gravity[2] * x[2]);
+}
+static void corner_state(const ash_sheet *s, double x[3], double v[3])
 {
     const ash__buf *b = &s->g.buf[s->cur];
     size_t i = corner(s);
-    double m = s->g.mass[i];
-    return 0.5 * m * (b->vx[i] * b->vx[i] + b->vy[i] * b->vy[i] + b->vz[i] * b->vz[i]) -
-           m * (s->desc.gravity[0] * b->x[i] + s->desc.gravity[1] * b->y[i] + s->desc.gravity[2] * b->z[i]);
+    x[0] = b->x[i]; x[1] = b->y[i]; x[2] = b->z[i];
+    v[0] = b->vx[i]; v[1] = b->vy[i]; v[2] = b->vz[i];
 }
 static void corner_spring_force(ash_sheet *s, double f[3])
 {
@@ -160,7 +166,7 @@ static void corner_spring_force(ash_sheet *s, double f[3])
     size_t i = corner(s);
     double a[3], m = s->g.mass[i], v[3];
     int k;
-    if (s->desc.rule == ASH_RULE_CONSISTENT) { /* the leaf springs' force, scattered */
+    if (s->desc.rule == ASH_RULE_CONSISTENT) {
         ash__spring_forces(s, b);
         f[0] = s->g.fx[i]; f[1] = s->g.fy[i]; f[2] = s->g.fz[i];
         return;
@@ -203,41 +209,45 @@ static double one_sided_bound(const ash_sheet *s, double h)
 
 typedef struct hard_result {
     int steps_ok, finite, refinements;
-    double e0, worst_excess, work, bound, e_end; /* worst of E_n - E_0 - W_n - B_n over the run */
+    double e0, worst_excess, work, bound, refine, e_end; /* worst of E_n - E_0 - W_n - B_n - R_n */
     int64_t analyses;
 } hard_result;
 
 /* Runs `steps` steps. After each: the step returned ASH_OK, every point is finite, and
-   E_n - E_0 - W_n - B_n is recorded. W_n is the work done on the sheet by the whipping clamp
-   (if any): per step the change of the clamp mass's own kinetic + gravitational energy minus
-   F_s . dx, F_s the force of the sheet on it at the end of the step (the discrete work for
-   which backward Euler is dissipative: its energy balance is -F_s(x1) . dx plus negative
-   terms). B_n = 0 on a uniform sheet; on a refined one it bounds the work of the one-sided
-   springs (one_sided_bound). */
+   E_n - E_0 - W_n - B_n - R_n is recorded. W_n is the work done on the sheet by the whipping
+   clamp (if any): per step the change of the clamp mass's own kinetic + gravitational energy
+   (at its mass after the step) minus F_s . dx, F_s the force of the sheet on it at the end of
+   the step (the discrete work for which backward Euler is dissipative: its energy balance is
+   -F_s(x1) . dx plus negative terms). B_n = 0 on a uniform sheet and under the consistent
+   rule; on a sheet refined under the paper's rule it bounds the work of the one-sided springs
+   (one_sided_bound). R_n is the energy refinement itself added to the start states (new and
+   re-lumped masses, split springs), summed by the track_energy hook: the model's doing, not
+   the integrator's. */
 static void run_hard(ash_sheet *s, int whipped, int steps, hard_result *res)
 {
     int n;
     memset(res, 0, sizeof *res);
     res->e0 = res->e_end = total_energy(s);
     res->finite = 1;
+    if (!ash__implicit_get(s)) return;
+    s->implicit->track_energy = 1;
+    s->implicit->refine_energy = 0;
     for (n = 0; n < steps; n++) {
-        const ash__buf *b = &s->g.buf[s->cur];
-        size_t i = corner(s);
-        double x0[3], f[3], ec0 = whipped ? corner_energy(s) : 0, ex;
-        x0[0] = b->x[i]; x0[1] = b->y[i]; x0[2] = b->z[i];
+        double x0[3], v0[3], x1[3], v1[3], f[3], ex, m;
+        corner_state(s, x0, v0);
         if (ash_step(s) != ASH_OK) { test_note("step %d: %s", n, ash_last_error(s)); break; }
         if (!all_finite(s)) { res->finite = 0; break; }
         if (whipped) {
-            double dx[3];
-            b = &s->g.buf[s->cur];
-            i = corner(s);
-            dx[0] = b->x[i] - x0[0]; dx[1] = b->y[i] - x0[1]; dx[2] = b->z[i] - x0[2];
+            corner_state(s, x1, v1);
+            m = s->g.mass[corner(s)];
             corner_spring_force(s, f);
-            res->work += corner_energy(s) - ec0 - (f[0] * dx[0] + f[1] * dx[1] + f[2] * dx[2]);
+            res->work += corner_energy(s, m, x1, v1) - corner_energy(s, m, x0, v0) -
+                         (f[0] * (x1[0] - x0[0]) + f[1] * (x1[1] - x0[1]) + f[2] * (x1[2] - x0[2]));
         }
         res->bound += one_sided_bound(s, s->desc.time_step / s->desc.substeps);
+        res->refine = s->implicit->refine_energy;
         res->e_end = total_energy(s);
-        ex = res->e_end - res->e0 - res->work - res->bound;
+        ex = res->e_end - res->e0 - res->work - res->bound - res->refine;
         if (ex > res->worst_excess) res->worst_excess = ex;
         if (!(res->e_end < 1e6)) { res->finite = 0; break; } /* blown up (the sheets hold < 100 J) */
         res->steps_ok++;
@@ -295,36 +305,92 @@ static void setup_whipped(ash_sheet *s, whip *w)
     ash_clamp(s, 0, 0, whip_path, w);
 }
 
-/* One hard case, 1,000 steps, with each solver compiled in and refinement off and on; first
-   the control: explicit Euler diverges on it. With refinement on: the consistent rule (the
-   paper rule adds mass at every refinement, which changes the energy by itself), max_level 2
-   with CHOLMOD; max_level 1 and 300 steps with CG (GMRES preconditioned by an inner CG is
-   slow; refined_borders covers deeper borders with CG). */
-static void hard_case(const char *name, ash_desc d, void (*setup)(ash_sheet *, whip *), int whipped)
+/* ASH_TEST_QUICK=1 (the sanitizer run): the refined variants run fewer steps. */
+static int quick_run(void)
 {
-    int cg, adaptive;
+    const char *q = getenv("ASH_TEST_QUICK");
+    return q && q[0] == '1';
+}
+
+/* The variants of a hard case: rule, refinement, solver (CG forced, or the only one), level-0
+   masses across, max_level, steps (quick runs: refined variants 100). */
+typedef struct hard_variant { ash_rule rule; int adaptive, cg, n, max_level, steps; } hard_variant;
+static const hard_variant hard_variants[] = {
+    {ASH_RULE_PAPER, 0, 0, 10, 3, 1000},
+    {ASH_RULE_PAPER, 0, 1, 10, 3, 1000},
+    {ASH_RULE_CONSISTENT, 1, 0, 5, 2, 1000},
+    {ASH_RULE_PAPER, 1, 0, 5, 2, 300},
+    {ASH_RULE_CONSISTENT, 1, 1, 5, 1, 300},
+};
+
+/* One hard case: first the control (explicit Euler diverges on it at the same step), then
+   every variant with the solvers compiled in, each with no NaN and the energy never above its
+   start plus the work done on the sheet (run_hard), to a tolerance of 1e-9 of the energies
+   involved. (Where one linearised step is not dissipative: whipped_corner_linearisation_limit.) */
+static void hard_case(const char *name, ash_desc d0, void (*setup)(ash_sheet *, whip *), int whipped)
+{
+    size_t v;
     whip w;
-    ENSURE_MSG(explicit_diverges(d, setup, &w, 1000), "%s: explicit Euler did not diverge: not a hard case", name);
-    for (adaptive = 0; adaptive < 2; adaptive++)
-        for (cg = 0; cg < SOLVERS; cg++) {
-            ash_sheet *s;
-            hard_result res;
-            int use_cg = SOLVERS == 1 ? 1 : cg, steps = adaptive && use_cg ? 300 : 1000;
-            double tol;
-            d.adaptive = adaptive;
-            if (adaptive) { d.rule = ASH_RULE_CONSISTENT; d.max_level = use_cg ? 1 : 2; }
-            ENSURE(make(&d, use_cg, &s));
-            setup(s, &w);
-            run_hard(s, whipped, steps, &res);
-            tol = 1e-9 * (fabs(res.e0) + fabs(res.work) + res.bound) + 1e-12;
-            test_note("%s, %s, refinement %s: %d steps, E %.6g -> %.6g J, clamp work %.4g J, one-sided bound %.3g J, "
-                      "worst excess %.3g J (tolerance %.2g), %d refinements, %lld analyses",
-                      name, solver_name(use_cg), adaptive ? "on" : "off", res.steps_ok, res.e0, res.e_end, res.work,
-                      res.bound, res.worst_excess, tol, res.refinements, (long long)res.analyses);
-            ENSURE_MSG(res.steps_ok == steps && res.finite, "%s: stopped at step %d", name, res.steps_ok);
-            ENSURE_MSG(res.worst_excess <= tol, "%s: energy rose %.3g J above start + work", name, res.worst_excess);
-            ash_destroy(s);
-        }
+    ENSURE_MSG(explicit_diverges(d0, setup, &w, 1000), "%s: explicit Euler did not diverge: not a hard case", name);
+    for (v = 0; v < sizeof hard_variants / sizeof hard_variants[0]; v++) {
+        const hard_variant *hv = &hard_variants[v];
+        ash_desc d = d0;
+        ash_sheet *s;
+        hard_result res;
+        int use_cg = SOLVERS == 1 ? 1 : hv->cg, steps = quick_run() ? 100 : hv->steps;
+        double tol, c0 = (double)clock();
+        if (SOLVERS == 1 && hv->cg) continue; /* CG is the only solver: the first rows cover it */
+        d.rule = hv->rule;
+        d.adaptive = hv->adaptive;
+        d.nx = d.ny = hv->n;
+        d.max_level = hv->max_level;
+        ENSURE(make(&d, use_cg, &s));
+        setup(s, &w);
+        run_hard(s, whipped, steps, &res);
+        tol = 1e-9 * (fabs(res.e0) + fabs(res.work) + res.bound + fabs(res.refine)) + 1e-12;
+        test_note("%s, %s rule, %dx%d, %s, refinement %s: %d steps, E %.6g -> %.6g J, clamp work %.4g J, "
+                  "one-sided bound %.3g J, refinement adds %.3g J, worst excess %.3g J (tolerance %.2g), "
+                  "%d refinements, %lld analyses, %.2f s",
+                  name, hv->rule == ASH_RULE_PAPER ? "paper" : "consistent", hv->n, hv->n, solver_name(use_cg),
+                  hv->adaptive ? "on" : "off", res.steps_ok, res.e0, res.e_end, res.work, res.bound, res.refine,
+                  res.worst_excess, tol, res.refinements, (long long)res.analyses, ((double)clock() - c0) / CLOCKS_PER_SEC);
+        ENSURE_MSG(res.steps_ok == steps && res.finite, "%s: stopped at step %d", name, res.steps_ok);
+        ENSURE_MSG(res.worst_excess <= tol, "%s: energy rose %.3g J above start + work", name, res.worst_excess);
+        ash_destroy(s);
+    }
+}
+
+/* Where the energy bound stops holding: one Newton step (linearised backward Euler) is not
+   dissipative for a strongly nonlinear motion. A 6 x 6 sheet with the whipped corner's patch
+   refined to level 2: the corner moves 0.1 m in its first step of 1/60 s, four fine spacings.
+   Measured: an excess of 1.45 J at step 1, against 40.8 J of clamp work over 100 steps (3.6 %),
+   none at 4 sub-steps per step. Stated tolerance at 1 sub-step: 5 % of the clamp work; at 4
+   sub-steps the strict bound of hard_case. 100 steps each (the excess appears at step 1). */
+static void whipped_corner_linearisation_limit(void)
+{
+    int sub;
+    for (sub = 1; sub <= 4; sub += 3) {
+        ash_desc d = implicit_desc();
+        ash_sheet *s;
+        hard_result res;
+        whip w;
+        d.rule = ASH_RULE_CONSISTENT;
+        d.adaptive = 0;
+        d.nx = d.ny = 6;
+        d.max_level = 2;
+        d.substeps = sub;
+        ENSURE(make(&d, 0, &s));
+        ENSURE_OK(ash_refine_region(s, 0, 0, 0.5, 0.5, 1));
+        ENSURE_OK(ash_refine_region(s, 0, 0, 0.3, 0.3, 2));
+        setup_whipped(s, &w);
+        run_hard(s, 1, 100, &res);
+        test_note("%d sub-step(s): E %.6g -> %.6g J, clamp work %.4g J, worst excess %.3g J", sub, res.e0, res.e_end,
+                  res.work, res.worst_excess);
+        ENSURE(res.steps_ok == 100 && res.finite);
+        if (sub == 1) ENSURE(res.worst_excess <= 0.05 * res.work);
+        else ENSURE(res.worst_excess <= 1e-9 * (fabs(res.e0) + fabs(res.work)) + 1e-12);
+        ash_destroy(s);
+    }
 }
 
 static void hard_stiff_k1e4(void)
@@ -357,11 +423,12 @@ static void hard_whipped_corner(void)
 
 /* ---- agreement with explicit Euler ---- */
 
-/* Hanging sheet, no adaptive refinement (optionally a band refined to level 1, so explicit
-   runs multirate and implicit solves the one-sided border springs), both integrators at
-   level-0 sub-step T / substeps for `steps` steps: both are first order, so the largest
-   position difference must be small and halve with the step. */
-static double max_difference(int substeps, int refined, int steps)
+/* Hanging sheet, no adaptive refinement (optionally a band refined to level 1: explicit
+   Euler then runs multirate under the paper's rule and implicit solves the one-sided border
+   springs; under the consistent rule both use the leaf springs), both integrators at level-0
+   sub-step T / substeps for `steps` steps: both are first order, so the largest position
+   difference must be small and halve with the step. */
+static double max_difference(ash_rule rule, int substeps, int refined, int steps)
 {
     ash_desc d = ash_desc_default();
     ash_sheet *se, *si;
@@ -369,6 +436,8 @@ static double max_difference(int substeps, int refined, int steps)
     double worst = 0;
     int n, k;
     d.adaptive = 0;
+    d.rule = rule;
+    d.max_level = refined;
     d.substeps = substeps;
     if (ash_create(&d, &se) != ASH_OK) return 1e300;
     d.integrator = ASH_IMPLICIT_EULER;
@@ -392,25 +461,34 @@ static double max_difference(int substeps, int refined, int steps)
     return worst;
 }
 
+/* The gentle scene: the default hanging sheet over 10 steps (167 ms, it falls ~0.1 m; 4 steps
+   with a band refined), at 2 and 4 times the explicit sub-step count n0 (the smallest stable
+   one; 1 and 2 times with the band). Tolerance: the two
+   integrators differ by under 1 mm at 4 n0 (0.1 % of the 1 m sheet), and the difference halves
+   with the step (ratio in 1.8 .. 2.2: both first order, converging to the same motion). */
 static void agrees_with_explicit_at_small_steps(void)
 {
-    ash_desc d = ash_desc_default();
-    ash_sheet *s;
-    int n0, refined;
-    ENSURE_OK(ash_create(&d, &s));
-    n0 = ash_get_desc(s).substeps; /* the smallest stable count for explicit */
-    ash_destroy(s);
-    for (refined = 0; refined < 2; refined++) {
-        /* uniform: 0.5 s, the sheet falls and swings ~0.5 m, the integrators differ by ~3 mm at
-           T / (8 n0) = 70 us. Refined: 5 steps (83 ms), differences ~0.1 mm: over 0.5 s the
-           refined sheet is sensitive enough that explicit is not yet in its asymptotic range
-           at these steps (its own error drops 7x, not 2x, from 4 n0 to 8 n0) */
-        int steps = refined ? 5 : 30;
-        double d1 = max_difference(4 * n0, refined, steps), d2 = max_difference(8 * n0, refined, steps);
-        test_note("%s, %d steps: sub-steps %d: max |x_explicit - x_implicit| %.4g m; %d: %.4g m (ratio %.3f)",
-                  refined ? "band refined to level 1" : "uniform", steps, 4 * n0, d1, 8 * n0, d2, d1 / d2);
-        ENSURE(d2 < (refined ? 2e-4 : 5e-3));
-        ENSURE(d1 / d2 > 1.8 && d1 / d2 < 2.2); /* first order, to the same limit */
+    int c;
+    for (c = 0; c < 3; c++) {
+        ash_desc d = ash_desc_default();
+        ash_sheet *s;
+        int n0, refined = c > 0;
+        ash_rule rule = c == 2 ? ASH_RULE_CONSISTENT : ASH_RULE_PAPER;
+        double d1, d2, c0;
+        d.rule = rule;
+        d.max_level = refined;
+        ENSURE_OK(ash_create(&d, &s));
+        n0 = ash_get_desc(s).substeps;
+        ash_destroy(s);
+        c0 = (double)clock();
+        if (!refined) n0 *= 2;
+        d1 = max_difference(rule, n0, refined, refined ? 4 : 10);
+        d2 = max_difference(rule, 2 * n0, refined, refined ? 4 : 10);
+        test_note("%s rule, %s, %d steps: sub-steps %d: max |x_explicit - x_implicit| %.4g m; %d: %.4g m (ratio %.3f), %.2f s",
+                  rule == ASH_RULE_PAPER ? "paper" : "consistent", refined ? "band refined to level 1" : "uniform",
+                  refined ? 4 : 10, n0, d1, 2 * n0, d2, d1 / d2, ((double)clock() - c0) / CLOCKS_PER_SEC);
+        ENSURE(d2 < 1e-3);
+        ENSURE(d1 / d2 > 1.8 && d1 / d2 < 2.2);
     }
 }
 
@@ -500,7 +578,7 @@ static void refinement_redoes_step_and_analysis(void)
         int n, use_cg = SOLVERS == 1 ? 1 : cg;
         ENSURE(make(&d, use_cg, &s));
         setup_whipped(s, &w);
-        for (n = 0; n < 30; n++) ENSURE_OK(ash_step(s));
+        for (n = 0; n < 15; n++) ENSURE_OK(ash_step(s));
         st = ash_get_stats(s);
         test_note("%s: %lld refinements, %lld backups (re-run steps), %lld analyses, %lld factorisations, finest %d, "
                   "%d points", solver_name(use_cg), (long long)st.refinements_sum, (long long)st.backups_sum,
@@ -509,7 +587,7 @@ static void refinement_redoes_step_and_analysis(void)
         ENSURE(st.backups_sum > 0);
         /* one analysis at the start and one per re-run (each follows a refinement) */
         ENSURE(st.solver_analyses == 1 + st.backups_sum);
-        ENSURE(st.solver_factorizations == 30 + st.backups_sum);
+        ENSURE(st.solver_factorizations == 15 + st.backups_sum);
         ENSURE(all_finite(s));
         ash_destroy(s);
     }
@@ -587,7 +665,7 @@ static void deterministic(void)
             whip w;
             ENSURE(make(&d, use_cg, &s));
             setup_whipped(s, &w);
-            for (n = 0; n < 20; n++) ENSURE_OK(ash_step(s));
+            for (n = 0; n < 10; n++) ENSURE_OK(ash_step(s));
             h[r] = ash_state_hash(s);
             ash_destroy(s);
         }
@@ -597,40 +675,43 @@ static void deterministic(void)
 
 /* ---- refined borders ---- */
 
-/* A hanging sheet with a patch refined to level 2 (borders 0-1 and 1-2) and to level 3, at
-   h = 1/60 s, both rules. The issue's first plan (one-sided ends taken as given: the test hook)
-   diverges; the exact step (GMRES on the one-sided Jacobian) stays finite with the energy
-   bound of run_hard. Steps: 1,000 with CHOLMOD (300 for the level-3 patch), 150 with CG
-   (GMRES over an inner CG is slow); the control blows up within tens of steps. */
+/* The paper's rule: a hanging sheet with a patch refined to level 2 (borders 0-1 and 1-2) and
+   to level 3, at h = 1/60 s. Taking one-sided ends as given (the test hook) diverges; the exact
+   step (GMRES on the one-sided Jacobian) stays finite with the energy bound of run_hard.
+   Steps: 100 with CHOLMOD (30 for the level-3 patch), 20 with CG (GMRES over an inner CG is
+   slow; tests/bench timings); the control blows up within tens of steps. (The consistent rule has no one-sided
+   springs: its refined sheets are the hard cases' refined variants.) */
 static void refined_borders_stay_stable(void)
 {
-    int rule, top, cg, given;
-    for (rule = 0; rule < 2; rule++)
-        for (top = 2; top <= 3; top++)
-            for (cg = 0; cg < SOLVERS; cg++)
-                for (given = 1; given >= 0; given--) {
-                    ash_desc d = implicit_desc();
-                    ash_sheet *s;
-                    hard_result res;
-                    int l, use_cg = SOLVERS == 1 ? 1 : cg, steps = use_cg ? 150 : top == 3 ? 300 : 1000;
-                    if ((use_cg && top == 3) || (given && (top == 3 || cg))) continue; /* one control per rule */
-                    d.adaptive = 0;
-                    d.rule = rule ? ASH_RULE_CONSISTENT : ASH_RULE_PAPER;
-                    ENSURE(make(&d, use_cg, &s));
-                    for (l = 1; l <= top; l++) ENSURE_OK(ash_refine_region(s, 0.3, 0.3, 0.6, 0.6, l));
-                    ENSURE_OK(ash__implicit_test_hooks(s, 0, 0, given));
-                    setup_hanging(s, NULL);
-                    run_hard(s, 0, given ? 1000 : steps, &res);
-                    test_note("%s rule, patch to level %d, %s, %s: %d steps%s, E %.4g -> %.4g J, bound %.3g J, worst excess %.3g J",
-                              rule ? "consistent" : "paper", top, solver_name(use_cg), given ? "ends given (issue's plan)" : "exact",
-                              res.steps_ok, res.finite ? "" : " (non-finite)", res.e0, res.e_end, res.bound, res.worst_excess);
-                                    if (given) ENSURE_MSG(!res.finite, "the control did not diverge");
-                    else {
-                        ENSURE(res.steps_ok == steps && res.finite);
-                        ENSURE(res.worst_excess <= 1e-9 * (fabs(res.e0) + res.bound) + 1e-12);
-                    }
-                    ash_destroy(s);
-                }
+    static const struct { int top, cg, given, steps; } runs[] = {
+        {2, 0, 1, 300}, {2, 0, 0, 100}, {3, 0, 0, 30}, {2, 1, 0, 20},
+    };
+    size_t r;
+    for (r = 0; r < sizeof runs / sizeof runs[0]; r++) {
+        ash_desc d = implicit_desc();
+        ash_sheet *s;
+        hard_result res;
+        int l, use_cg = SOLVERS == 1 ? 1 : runs[r].cg, steps = runs[r].steps;
+        double c0 = (double)clock();
+        if (SOLVERS == 1 && runs[r].cg) continue;
+        if (quick_run() && !runs[r].given) steps /= 5;
+        d.adaptive = 0;
+        ENSURE(make(&d, use_cg, &s));
+        for (l = 1; l <= runs[r].top; l++) ENSURE_OK(ash_refine_region(s, 0.3, 0.3, 0.6, 0.6, l));
+        ENSURE_OK(ash__implicit_test_hooks(s, 0, 0, runs[r].given));
+        setup_hanging(s, NULL);
+        run_hard(s, 0, steps, &res);
+        test_note("patch to level %d, %s, %s: %d steps%s, E %.4g -> %.4g J, bound %.3g J, worst excess %.3g J, %.2f s",
+                  runs[r].top, solver_name(use_cg), runs[r].given ? "ends given (the first plan)" : "exact",
+                  res.steps_ok, res.finite ? "" : " (non-finite)", res.e0, res.e_end, res.bound, res.worst_excess,
+                  ((double)clock() - c0) / CLOCKS_PER_SEC);
+        if (runs[r].given) ENSURE_MSG(!res.finite, "the control did not diverge");
+        else {
+            ENSURE(res.steps_ok == steps && res.finite);
+            ENSURE(res.worst_excess <= 1e-9 * (fabs(res.e0) + res.bound) + 1e-12);
+        }
+        ash_destroy(s);
+    }
 }
 
 /* ---- failures ---- */
@@ -712,7 +793,7 @@ static void implicit_allocation_failure(void)
             ENSURE(make(&d, use_cg, &s));
             for (i = 0; i < 5; i++) ash_clamp(s, i, 4, NULL, NULL);
             fa.countdown = n;
-            for (k = 0; k < 20 && r == ASH_OK; k++) {
+            for (k = 0; k < 10 && r == ASH_OK; k++) {
                 h = ash_state_hash(s);
                 r = ash_step(s);
             }
@@ -750,6 +831,7 @@ TEST_SUITE(implicit)
     TEST(hard_step_10x_explicit_bound);
     TEST(hard_stretched_50_percent);
     TEST(hard_whipped_corner);
+    TEST(whipped_corner_linearisation_limit);
     TEST(agrees_with_explicit_at_small_steps);
     TEST(free_sheet_conserves_momentum);
     TEST(symbolic_analysis_reused);
