@@ -9,6 +9,8 @@ BUILD   ?= build
 WARN    = -Wall -Wextra -Wpedantic -Werror
 CFLAGS  ?= -O2 -g
 CFLAGS  += -std=c99 $(WARN) -ffp-contract=off -I.
+# The unit tests use libccd hulls and CHOLMOD (implicit Euler); run_implicit_cg below runs the
+# implicit suite again without CHOLMOD, through the header's built-in conjugate gradient.
 TEST_DEFS = -DASH_USE_CCD -DASH_USE_CHOLMOD
 TEST_LIBS = -lccd -lcholmod
 CXXFLAGS ?= -O2 -g
@@ -44,13 +46,19 @@ $(BUILD)/run_tests: $(BUILD)/runner.o $(BUILD)/impl.o $(TEST_OBJ)
 $(BUILD)/cpp_check: tests/cpp_check.cpp adaptive_sheet.h | $(BUILD)
 	$(CXX) $(CXXFLAGS) $< -o $@ $(LDLIBS)
 
+# Implicit Euler: the header as C++ with CHOLMOD; the implicit suite without CHOLMOD.
+$(BUILD)/cpp_implicit_check: tests/cpp_implicit_check.cpp adaptive_sheet.h | $(BUILD)
+	$(CXX) $(CXXFLAGS) -DASH_USE_CHOLMOD $< -o $@ -lcholmod $(LDLIBS)
+$(BUILD)/run_implicit_cg: tests/runner.c tests/test_implicit.c tests/test.h adaptive_sheet.h | $(BUILD)
+	$(CC) $(CFLAGS) "-DSUITES(X)=X(implicit)" tests/runner.c tests/test_implicit.c -o $@ $(LDLIBS)
+
 $(BUILD)/accum_%: tests/accum_check.c adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) -DASH_ACCUM=$* $< -o $@ $(LDLIBS)
 
 $(BUILD)/embed_example: examples/embed.c adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) $< -o $@ $(LDLIBS)
 
-check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/bench $(BUILD)/real_float $(BUILD)/scene_test $(BUILD)/ash_run $(BUILD)/figures
+check-build: $(BUILD)/cpp_check $(BUILD)/cpp_implicit_check $(BUILD)/run_implicit_cg $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/bench $(BUILD)/real_float $(BUILD)/scene_test $(BUILD)/ash_run $(BUILD)/figures
 
 test: deps
 	@$(MAKE) --no-print-directory check-build $(BUILD)/run_tests

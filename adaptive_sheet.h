@@ -29,7 +29,10 @@
        ASH_ASSERT        internal consistency checks                          (assert)
        ASH_STATIC        make every public function static
        ASH_USE_CCD       collide with convex hulls through libccd (issue 3)  (off)
-       ASH_USE_CHOLMOD   implicit Euler through CHOLMOD (issue 7)            (off)
+       ASH_USE_CHOLMOD   implicit Euler's sparse solves through CHOLMOD; link    (off)
+                         -lcholmod, include <suitesparse/cholmod.h>. Without it the
+                         implicit integrator still works through a built-in conjugate
+                         gradient (slower on large or refined sheets; same results to 1e-9)
 
    UNITS  metres, kilograms, seconds, newtons; angles in degrees at the API.
 
@@ -111,6 +114,28 @@
      velocity until its next due time and only then takes the new velocity. Symplectic Euler:
      the new velocity is taken at once and the mass moves with it.
 
+     Implicit (backward) Euler, desc.integrator = ASH_IMPLICIT_EULER (issue 7; section
+     >>implicit has the details): each step T is `substeps` steps of h = T / substeps (0 means
+     1), each taken by every active point at once with each spring's own level constants, since
+     backward Euler is stable at any step and the multirate sub-steps exist only for explicit
+     stability. One Newton step per step (Baraff and Witkin 1998): (M - h D - h^2 K) dv =
+     h (f + h K v), the springs' full stiffness with the transverse part dropped on a compressed
+     spring (which keeps the matrix definite), dashpots and drag implicit, the external force
+     explicit, clamped points moved to their path's position. The consistent rule's matrix is
+     symmetric positive definite (one sparse solve); the paper's rule's one-sided border springs
+     make it unsymmetric on a refined sheet, solved by GMRES preconditioned with a symmetric
+     network matrix. Solves use CHOLMOD when ASH_USE_CHOLMOD is defined (simplicial LL',
+     AMD ordering: single-threaded, no BLAS, bit-reproducible; its symbolic analysis is reused
+     until the set of free points changes; stats.solver_analyses / solver_factorizations count
+     them; CHOLMOD's own memory comes from SuiteSparse's allocator, not desc.allocator), a
+     built-in block-Jacobi conjugate gradient otherwise. After each step the split condition is
+     checked on every point; a refinement re-runs the step from its start. A matrix that is not
+     positive definite or a solve that does not converge returns ASH_ERR_SOLVER with the sheet
+     rolled back. check_stability does not apply. Limit: one linearised step is not exactly
+     backward Euler; a motion far from linear within one step (a clamp dragging a point over
+     several fine spacings per step) can gain a little energy (tests/test_implicit.c measures
+     it); more sub-steps remove it.
+
      Flattened storage (Section 4.1). One grid at the finest level the room allows, as structs
      of arrays with a level byte per node, starting with 2 levels of room and regenerated (every
      value copied bit for bit) when refinement needs more, up to max_level. A binary tree (a
@@ -181,7 +206,8 @@ typedef enum ash_rule {
 typedef enum ash_integrator {
     ASH_EXPLICIT_EULER = 0,   /* forward Euler, the paper's */
     ASH_SYMPLECTIC_EULER = 1, /* semi-implicit Euler: velocity first, then position */
-    ASH_IMPLICIT_EULER = 2    /* backward Euler, one Newton step (needs ASH_USE_CHOLMOD or CG) */
+    ASH_IMPLICIT_EULER = 2    /* backward Euler, one Newton step: CHOLMOD (ASH_USE_CHOLMOD) or the
+                                 built-in conjugate gradient; see THE MODEL, Time stepping */
 } ash_integrator;
 
 /* Allocator hooks. free receives the size that was allocated. */

@@ -18,6 +18,7 @@ count_runner() { # name, binary: adds its own "N passed, N failed"
   rm -f "$log"
 }
 check "header compiles and runs as C++" "$B/cpp_check"
+check "header as C++ with CHOLMOD: implicit Euler on a refined sheet" "$B/cpp_implicit_check"
 for a in 0 1 2 3; do check "accumulation type ASH_ACCUM=$a" "$B/accum_$a"; done
 check "float storage (ASH_REAL=float)" "$B/real_float"
 if command -v clang-14 >/dev/null 2>&1; then
@@ -28,6 +29,7 @@ check "README embedding example" "$B/embed_example"
 check "cppcheck on the core implementation: no findings" bash tests/cppcheck.sh
 check "make bench, tiny run (writes its CSV and report)" bash -c "$B/bench --tiny --out $B/bench-tiny && test -s $B/bench-tiny/results.csv && grep -q Throughput $B/bench-tiny/report.md"
 count_runner "unit and physics tests" "$B/run_tests"
+count_runner "implicit Euler without CHOLMOD (built-in CG)" "$B/run_implicit_cg"
 ASH_TEST_QUICK=1 count_runner "unit tests under ASan+UBSan" "$B/run_tests_san"
 check "fuzz corpus and reproducers replayed under ASan+UBSan (gcc)" "$B/fuzz_api_replay" tests/fuzz/corpus_api tests/fuzz/reproducers_api
 if command -v ${CLANG:-clang-14} >/dev/null 2>&1 && make -s --no-print-directory "$B/fuzz_api" >/dev/null 2>&1; then

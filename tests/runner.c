@@ -31,7 +31,9 @@ void test_note(const char *fmt, ...)
     printf("\n");
 }
 
+#ifndef SUITES /* a build may run fewer suites: -D'SUITES(X)=X(implicit)' */
 #define SUITES(X) X(core) X(physics) X(refine) X(errors) X(collide) X(determinism) X(hard) X(implicit)
+#endif
 #define DECLARE(n) void suite_##n(void);
 SUITES(DECLARE)
 

@@ -198,7 +198,6 @@ static const bad_case value_cases[] = {
     {"circle without radius", VALID_HEAD "[clamp]\ni = 0\nj = 0\npath = circle\n", 0, ASHS_ERR_MISSING, 8, 8, "path_radius", NULL},
     {"unstable explicit step", VALID_HEAD "[solver]\nsubsteps = 1\n", 0, ASHS_ERR_RANGE, 6, 12, "stability bound", NULL},
     {"no damping, explicit", "[sheet]\ndamping = 0\n[run]\nsteps = 1\n", 0, ASHS_ERR_RANGE, 2, 11, "without damping", NULL},
-    {"implicit without CHOLMOD", VALID_HEAD "[solver]\nintegrator = implicit\n", 0, ASHS_ERR_RANGE, 6, 14, "ASH_USE_CHOLMOD", NULL},
     {"parallel axes", "[sheet]\naxis_u = 1 0 0\naxis_v = 2 0 0\n[run]\nsteps = 1\n", 0, ASHS_ERR_RANGE, 3, 10, "parallel", NULL},
     {"camera at its target", VALID_HEAD "[camera]\neye = 1 1 1\ntarget = 1 1 1\n", 0, ASHS_ERR_RANGE, 7, 10, "must differ from eye", NULL},
     {"coplanar hull", VALID_HEAD "[hull]\npoints = 0 0 0  1 0 0  0 1 0  1 1 0\n", 0, ASHS_ERR_RANGE, 6, 10, "coplanar", NULL},
@@ -418,6 +417,28 @@ static void clamp_follows_a_circle(tester *t)
     ashs_free(sc);
 }
 
+/* [solver] integrator = implicit builds and steps one solve per step at T = 1/60 s, far above
+   the explicit bound; with CHOLMOD compiled in (tools.mk builds the tools with it) it
+   factorises once a step and analyses once. */
+static void implicit_scene_steps(tester *t)
+{
+    const char *text = "[sheet]\nnx = 8\nstiffness = 10000\n[solver]\nintegrator = implicit\n"
+                       "[clamp]\ni = 0\nj = 7\n[clamp]\ni = 7\nj = 7\n[run]\nsteps = 20\n";
+    ashs_scene *sc;
+    ashs_error err;
+    ashs_world w;
+    ash_stats st;
+    CHECK_MSG(t, ashs_load_memory(text, strlen(text), "implicit.ini", NULL, &sc, &err) == ASHS_OK, "%s", err.text);
+    CHECK(t, ashs_build(sc, NULL, &w) == ASHS_OK);
+    CHECK(t, ash_get_desc(w.sheet).integrator == ASH_IMPLICIT_EULER && ash_get_desc(w.sheet).substeps == 1);
+    CHECK(t, step_n(&w, 20));
+    st = ash_get_stats(w.sheet);
+    CHECK_MSG(t, st.solver_factorizations == 20 + st.backups_sum && st.solver_analyses >= 1,
+              "%lld factorisations, %lld analyses", (long long)st.solver_factorizations, (long long)st.solver_analyses);
+    ashs_world_free(&w);
+    ashs_free(sc);
+}
+
 static void kinematic_body_moves(tester *t)
 {
     const char *text = VALID_HEAD "[adaptivity]\nadaptive = false\n[sphere]\nradius = 0.05\nposition = 0.5 0.5 2\n"
@@ -572,6 +593,7 @@ int main(int argc, char **argv)
     run_test(&t, "override_changes_the_run", override_changes_the_run);
     run_test(&t, "override_errors_leave_the_scene_alone", override_errors_leave_the_scene_alone);
     run_test(&t, "no_obstacles_no_collision_tests", no_obstacles_no_collision_tests);
+    run_test(&t, "implicit_scene_steps", implicit_scene_steps);
     run_test(&t, "no_rendering_no_renderer", no_rendering_no_renderer);
     run_test(&t, "stats_csv_rows", stats_csv_rows);
     run_test(&t, "clamp_follows_a_circle", clamp_follows_a_circle);

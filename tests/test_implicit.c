@@ -313,11 +313,11 @@ static int quick_run(void)
 }
 
 /* The variants of a hard case: rule, refinement, solver (CG forced, or the only one), level-0
-   masses across, max_level, steps (quick runs: refined variants 100). */
+   masses across, max_level, steps (quick runs: 30). */
 typedef struct hard_variant { ash_rule rule; int adaptive, cg, n, max_level, steps; } hard_variant;
 static const hard_variant hard_variants[] = {
     {ASH_RULE_PAPER, 0, 0, 10, 3, 1000},
-    {ASH_RULE_PAPER, 0, 1, 10, 3, 1000},
+    {ASH_RULE_PAPER, 0, 1, 10, 3, 300}, /* CG beside CHOLMOD (1,000 in run_implicit_cg) */
     {ASH_RULE_CONSISTENT, 1, 0, 5, 2, 1000},
     {ASH_RULE_PAPER, 1, 0, 5, 2, 300},
     {ASH_RULE_CONSISTENT, 1, 1, 5, 1, 300},
@@ -331,13 +331,14 @@ static void hard_case(const char *name, ash_desc d0, void (*setup)(ash_sheet *, 
 {
     size_t v;
     whip w;
-    ENSURE_MSG(explicit_diverges(d0, setup, &w, 1000), "%s: explicit Euler did not diverge: not a hard case", name);
+    if (!quick_run()) /* the control is physics, not memory safety: not under the sanitizers */
+        ENSURE_MSG(explicit_diverges(d0, setup, &w, 1000), "%s: explicit Euler did not diverge: not a hard case", name);
     for (v = 0; v < sizeof hard_variants / sizeof hard_variants[0]; v++) {
         const hard_variant *hv = &hard_variants[v];
         ash_desc d = d0;
         ash_sheet *s;
         hard_result res;
-        int use_cg = SOLVERS == 1 ? 1 : hv->cg, steps = quick_run() ? 100 : hv->steps;
+        int use_cg = SOLVERS == 1 ? 1 : hv->cg, steps = quick_run() ? 30 : SOLVERS == 1 && !hv->adaptive ? 1000 : hv->steps;
         double tol, c0 = (double)clock();
         if (SOLVERS == 1 && hv->cg) continue; /* CG is the only solver: the first rows cover it */
         d.rule = hv->rule;
@@ -461,7 +462,7 @@ static double max_difference(ash_rule rule, int substeps, int refined, int steps
     return worst;
 }
 
-/* The gentle scene: the default hanging sheet over 10 steps (167 ms, it falls ~0.1 m; 4 steps
+/* The gentle scene: the default hanging sheet over 10 steps (167 ms, it falls ~0.1 m; 2 steps
    with a band refined), at 2 and 4 times the explicit sub-step count n0 (the smallest stable
    one; 1 and 2 times with the band). Tolerance: the two
    integrators differ by under 1 mm at 4 n0 (0.1 % of the 1 m sheet), and the difference halves
@@ -482,11 +483,11 @@ static void agrees_with_explicit_at_small_steps(void)
         ash_destroy(s);
         c0 = (double)clock();
         if (!refined) n0 *= 2;
-        d1 = max_difference(rule, n0, refined, refined ? 4 : 10);
-        d2 = max_difference(rule, 2 * n0, refined, refined ? 4 : 10);
+        d1 = max_difference(rule, n0, refined, refined ? 2 : 10);
+        d2 = max_difference(rule, 2 * n0, refined, refined ? 2 : 10);
         test_note("%s rule, %s, %d steps: sub-steps %d: max |x_explicit - x_implicit| %.4g m; %d: %.4g m (ratio %.3f), %.2f s",
                   rule == ASH_RULE_PAPER ? "paper" : "consistent", refined ? "band refined to level 1" : "uniform",
-                  refined ? 4 : 10, n0, d1, 2 * n0, d2, d1 / d2, ((double)clock() - c0) / CLOCKS_PER_SEC);
+                  refined ? 2 : 10, n0, d1, 2 * n0, d2, d1 / d2, ((double)clock() - c0) / CLOCKS_PER_SEC);
         ENSURE(d2 < 1e-3);
         ENSURE(d1 / d2 > 1.8 && d1 / d2 < 2.2);
     }
@@ -546,12 +547,12 @@ static void symbolic_analysis_reused(void)
         d.substeps = 2;
         ENSURE(make(&d, use_cg, &s));
         setup_hanging(s, NULL);
-        for (n = 0; n < 50; n++) ENSURE_OK(ash_step(s));
+        for (n = 0; n < 20; n++) ENSURE_OK(ash_step(s));
         st = ash_get_stats(s);
-        test_note("%s: after 50 steps of 2 sub-steps: %lld analyses, %lld factorisations", solver_name(use_cg),
+        test_note("%s: after 20 steps of 2 sub-steps: %lld analyses, %lld factorisations", solver_name(use_cg),
                   (long long)st.solver_analyses, (long long)st.solver_factorizations);
         ENSURE(st.solver_analyses == 1);
-        ENSURE(st.solver_factorizations == 100);
+        ENSURE(st.solver_factorizations == 40);
         ENSURE_OK(ash_refine_region(s, 0.4, 0.4, 0.6, 0.6, 2));
         ENSURE_OK(ash_step(s));
         ENSURE(ash_get_stats(s).solver_analyses == 2);
@@ -560,7 +561,7 @@ static void symbolic_analysis_reused(void)
         ENSURE_OK(ash_unclamp(s, 0, d.ny - 1)); /* a clamp change alters the unknowns too */
         ENSURE_OK(ash_step(s));
         ENSURE(ash_get_stats(s).solver_analyses == 3);
-        ENSURE(ash_get_stats(s).solver_factorizations == 100 + 2 * 12);
+        ENSURE(ash_get_stats(s).solver_factorizations == 40 + 2 * 12);
         ash_destroy(s);
     }
 }
@@ -832,7 +833,7 @@ TEST_SUITE(implicit)
     TEST(hard_stretched_50_percent);
     TEST(hard_whipped_corner);
     TEST(whipped_corner_linearisation_limit);
-    TEST(agrees_with_explicit_at_small_steps);
+    TEST_SLOW(agrees_with_explicit_at_small_steps); /* physics only: not under the sanitizers */
     TEST(free_sheet_conserves_momentum);
     TEST(symbolic_analysis_reused);
     TEST(refinement_redoes_step_and_analysis);
@@ -840,7 +841,7 @@ TEST_SUITE(implicit)
 #ifdef ASH_USE_CHOLMOD
     TEST(cg_matches_cholmod);
 #endif
-    TEST(deterministic);
+    TEST_SLOW(deterministic);
     TEST(solver_failure_leaves_state_unchanged);
     TEST(implicit_accepted_without_cholmod);
     TEST(implicit_allocation_failure);

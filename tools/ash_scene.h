@@ -52,7 +52,9 @@
                   point (0.005 m)
      [solver]     time_step: one step T (1/60 s); substeps: level-0 sub-steps per step, 0 =
                   the smallest stable count (0); integrator: explicit | symplectic | implicit
-                  (explicit; implicit needs a build with ASH_USE_CHOLMOD); check_stability (true)
+                  (explicit; implicit is backward Euler, with `substeps` solves per step (0 = 1),
+                  through CHOLMOD when adaptive_sheet is built with ASH_USE_CHOLMOD, else its
+                  built-in conjugate gradient); check_stability (true)
      [adaptivity] adaptive: refine where the sheet creases (true); rule: paper | consistent
                   (paper); split_angle: S (25 deg); split_angle_step: dS (15 deg);
                   max_level 0..10 (3); initial_room 0..10 (2); start_level (0);
@@ -2112,14 +2114,7 @@ static ashs_result ashs__finish_stability(ashs__ctx *cx, int so, int sh)
 {
     const ash_desc *d = &cx->sc->desc;
     double bound;
-    if (d->integrator == ASH_IMPLICIT_EULER) {
-#ifndef ASH_USE_CHOLMOD
-        return ashs__fail_key(cx, so, "integrator", ASHS_ERR_RANGE, "implicit needs adaptive_sheet built with ASH_USE_CHOLMOD; "
-                              "this build has none (use symplectic or explicit)");
-#else
-        return ASHS_OK;
-#endif
-    }
+    if (d->integrator == ASH_IMPLICIT_EULER) return ASHS_OK; /* stable at any step */
     bound = ash_stable_substep(d);
     if (!(bound > 0))
         return ashs__fail_key(cx, sh, "damping", ASHS_ERR_RANGE, "explicit Euler has no stable sub-step without damping: "

@@ -2,10 +2,11 @@
 # Makefile, which defines CC, CFLAGS (with -I.), BUILD and the $(BUILD) directory rule.
 # Every program is one translation unit holding the implementations of adaptive_sheet.h (with
 # libccd hulls), render/ash_render.h, tools/ash_scene.h and tools/ash_scene_run.h.
-# Link OSMesa, libpng and inih, never -lGL (see render/ash_render.h). No CHOLMOD: the scenes'
-# explicit and symplectic integrators do not need it.
-TOOLS_PKG_CFLAGS := $(shell pkg-config --cflags osmesa libpng inih)
-TOOLS_PKG_LIBS   := $(shell pkg-config --libs osmesa libpng inih) -lccd -lm
+# Link OSMesa, libpng and inih, never -lGL (see render/ash_render.h), and CHOLMOD, so that a
+# scene's `[solver] integrator = implicit` solves through it (without ASH_USE_CHOLMOD the
+# library would fall back to its built-in conjugate gradient).
+TOOLS_PKG_CFLAGS := $(shell pkg-config --cflags osmesa libpng inih) -DASH_USE_CHOLMOD
+TOOLS_PKG_LIBS   := $(shell pkg-config --libs osmesa libpng inih) -lccd -lcholmod -lm
 TOOLS_HEADERS    := adaptive_sheet.h render/ash_render.h tools/ash_scene.h tools/ash_scene_run.h
 
 $(BUILD)/ash_run: tools/ash_run.c $(TOOLS_HEADERS) | $(BUILD)
