@@ -20,7 +20,7 @@ LDLIBS  = -lm
 TEST_SRC = $(wildcard tests/test_*.c)
 TEST_OBJ = $(patsubst tests/%.c,$(BUILD)/%.o,$(TEST_SRC))
 
-.PHONY: all test deps check-build figures figures-run bench install uninstall clean fuzz
+.PHONY: all test deps check-build figures figures-run bench bench-implicit install uninstall clean fuzz
 
 all: $(BUILD)/run_tests
 
@@ -117,6 +117,14 @@ $(BUILD)/bench: tools/bench/bench.c $(BENCH_OBJ) adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) tools/bench/bench.c $(BENCH_OBJ) -o $@ $(LDLIBS)
 bench: deps $(BUILD)/bench
 	$(BUILD)/bench --out bench-out
+
+# make bench-implicit: implicit (CHOLMOD) against explicit Euler at equal error on hanging
+# sheets (tools/bench/bench_implicit.c); one run's output is in tools/bench/results/implicit.txt.
+$(BUILD)/bench_implicit: tools/bench/bench_implicit.c adaptive_sheet.h | $(BUILD)
+	$(CC) $(CFLAGS) -DASH_USE_CHOLMOD $< -o $@ -lcholmod $(LDLIBS)
+bench-implicit: deps $(BUILD)/bench_implicit
+	@mkdir -p bench-out
+	$(BUILD)/bench_implicit --seconds 0.25 --csv bench-out/implicit.csv | tee bench-out/implicit.txt
 
 # Float storage (ASH_REAL) and the header under clang, when present.
 $(BUILD)/real_float: tests/accum_check.c adaptive_sheet.h | $(BUILD)

@@ -3090,6 +3090,10 @@ ASHDEF int ash_body_triangles(const ash_sheet *s, int id, int segments, float *t
    condition is checked on every point (refinement does not know levels' due times here);
    creases are refined and the whole step is re-run from its start state (the system is
    coupled, so there is no partial re-run: stats.backups counts the re-runs).
+   Contacts are resolved after the solve (the solve does not see them; Baraff and Witkin's
+   constraint filtering would), so a contact that carries much of the sheet's weight needs
+   enough solves per step: measured, a 10 x 10 sheet dropped on a sphere of radius 0.2 m slides
+   off it at one solve per 1/60 s step and rests on it at two (tests/test_implicit.c).
 
    A spring's block, with d = unit(x_q - x_p), kt = 1 - rest / |x_q - x_p| and
        S = h^2 k (kt I + (1 - kt) d d^T) + h c d d^T

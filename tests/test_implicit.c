@@ -715,6 +715,49 @@ static void refined_borders_stay_stable(void)
     }
 }
 
+/* ---- collisions ---- */
+
+/* The collision hook runs after each implicit step as after an explicit sub-step: a sheet
+   dropped from 0.3 m onto a sphere (radius 0.2 m, top at z = 0) with refinement on, two solves
+   per 1/60 s step, both rules. After 40 steps the material point over the top rests on it
+   (within 1 cm) and no point overlaps the sphere by more than half the thickness. (At one
+   solve per step the sheet slides off: contacts are resolved after the solve, which does not
+   see them; see the >>implicit section.) */
+static void implicit_collides_with_a_sphere(void)
+{
+    int rule;
+    for (rule = 0; rule < 2; rule++) {
+        ash_desc d = implicit_desc();
+        ash_body_desc b = ash_body_desc_default();
+        ash_shape sh;
+        ash_sheet *s;
+        double p[3];
+        int k;
+        d.rule = rule ? ASH_RULE_CONSISTENT : ASH_RULE_PAPER;
+        d.max_level = 1;
+        d.substeps = 2;
+        d.thickness = 0.01;
+        d.origin[0] = -0.5; d.origin[1] = -0.5; d.origin[2] = 0.3;
+        ENSURE(make(&d, 0, &s));
+        memset(&sh, 0, sizeof sh);
+        sh.type = ASH_SHAPE_SPHERE;
+        sh.radius = 0.2;
+        b.shapes = &sh; b.shape_count = 1;
+        b.position[2] = -0.2;
+        ENSURE_OK(ash_add_body(s, &b, NULL));
+        for (k = 0; k < 40; k++) ENSURE_OK(ash_step(s));
+        ENSURE(all_finite(s));
+        ENSURE_OK(ash_sample(s, 0.5, 0.5, p, NULL));
+        test_note("%s rule: centre at z = %.4f m, max overlap %.3g m, %d points, finest level %d, %lld contacts in the last step",
+                  rule ? "consistent" : "paper", p[2], ash_max_penetration(s), ash_get_stats(s).active_points,
+                  ash_get_stats(s).finest_level, (long long)ash_get_stats(s).contacts);
+        ENSURE(p[2] > 0 && p[2] < 0.01 + d.thickness);
+        ENSURE(ash_max_penetration(s) < 0.5 * d.thickness);
+        ENSURE(ash_get_stats(s).refinements_sum > 0);
+        ash_destroy(s);
+    }
+}
+
 /* ---- failures ---- */
 
 /* A matrix made indefinite (mass term negated by the test hook), or CG capped at 1 iteration,
@@ -842,6 +885,7 @@ TEST_SUITE(implicit)
     TEST(cg_matches_cholmod);
 #endif
     TEST_SLOW(deterministic);
+    TEST(implicit_collides_with_a_sphere);
     TEST(solver_failure_leaves_state_unchanged);
     TEST(implicit_accepted_without_cholmod);
     TEST(implicit_allocation_failure);
