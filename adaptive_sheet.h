@@ -4188,6 +4188,7 @@ static void ash__imp_gmres_update(ash__implicit *im, int cols, double *x)
 {
     int m = ASH__GMRES_RESTART, n3 = 3 * im->n, i, c, j;
     double y[ASH__GMRES_RESTART];
+    memset(y, 0, sizeof y); /* back substitution reads y[c] only for c > i, set before */
     for (i = cols - 1; i >= 0; i--) {
         double t = im->kg[i];
         for (c = i + 1; c < cols; c++) t -= im->kh[(size_t)i * (size_t)m + (size_t)c] * y[c];
