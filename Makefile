@@ -10,7 +10,8 @@ WARN    = -Wall -Wextra -Wpedantic -Werror
 CFLAGS  ?= -O2 -g
 CFLAGS  += -std=c99 $(WARN) -ffp-contract=off -I.
 # The unit tests use libccd hulls and CHOLMOD (implicit Euler); run_implicit_cg below runs the
-# implicit suite again without CHOLMOD, through the header's built-in conjugate gradient.
+# implicit suite again without CHOLMOD, through the header's built-in conjugate gradient
+# (quick: ASH_TEST_QUICK=1 in tests/run_all.sh).
 TEST_DEFS = -DASH_USE_CCD -DASH_USE_CHOLMOD
 TEST_LIBS = -lccd -lcholmod
 CXXFLAGS ?= -O2 -g

@@ -3249,6 +3249,7 @@ static ash__implicit *ash__implicit_get(ash_sheet *s)
     im->cm.nmethods = 1;                      /* AMD only: deterministic, no METIS trial */
     im->cm.method[0].ordering = CHOLMOD_AMD;
     im->cm.postorder = 1;
+    im->cm.useGPU = 0;                        /* the GPU path is supernodal only: never */
 #endif
     s->implicit = im;
     return im;

@@ -29,7 +29,7 @@ check "README embedding example" "$B/embed_example"
 check "cppcheck on the core implementation: no findings" bash tests/cppcheck.sh
 check "make bench, tiny run (writes its CSV and report)" bash -c "$B/bench --tiny --out $B/bench-tiny && test -s $B/bench-tiny/results.csv && grep -q Throughput $B/bench-tiny/report.md"
 count_runner "unit and physics tests" "$B/run_tests"
-count_runner "implicit Euler without CHOLMOD (built-in CG)" "$B/run_implicit_cg"
+ASH_TEST_QUICK=1 count_runner "implicit Euler without CHOLMOD (built-in CG), quick" "$B/run_implicit_cg"
 ASH_TEST_QUICK=1 count_runner "unit tests under ASan+UBSan" "$B/run_tests_san"
 check "fuzz corpus and reproducers replayed under ASan+UBSan (gcc)" "$B/fuzz_api_replay" tests/fuzz/corpus_api tests/fuzz/reproducers_api
 if command -v ${CLANG:-clang-14} >/dev/null 2>&1 && make -s --no-print-directory "$B/fuzz_api" >/dev/null 2>&1; then

@@ -317,7 +317,7 @@ static int quick_run(void)
 typedef struct hard_variant { ash_rule rule; int adaptive, cg, n, max_level, steps; } hard_variant;
 static const hard_variant hard_variants[] = {
     {ASH_RULE_PAPER, 0, 0, 10, 3, 1000},
-    {ASH_RULE_PAPER, 0, 1, 10, 3, 300}, /* CG beside CHOLMOD (1,000 in run_implicit_cg) */
+    {ASH_RULE_PAPER, 0, 1, 10, 3, 1000},
     {ASH_RULE_CONSISTENT, 1, 0, 5, 2, 1000},
     {ASH_RULE_PAPER, 1, 0, 5, 2, 300},
     {ASH_RULE_CONSISTENT, 1, 1, 5, 1, 300},
@@ -338,7 +338,7 @@ static void hard_case(const char *name, ash_desc d0, void (*setup)(ash_sheet *, 
         ash_desc d = d0;
         ash_sheet *s;
         hard_result res;
-        int use_cg = SOLVERS == 1 ? 1 : hv->cg, steps = quick_run() ? 30 : SOLVERS == 1 && !hv->adaptive ? 1000 : hv->steps;
+        int use_cg = SOLVERS == 1 ? 1 : hv->cg, steps = quick_run() ? 30 : hv->steps;
         double tol, c0 = (double)clock();
         if (SOLVERS == 1 && hv->cg) continue; /* CG is the only solver: the first rows cover it */
         d.rule = hv->rule;
