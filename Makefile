@@ -9,8 +9,11 @@ BUILD   ?= build
 WARN    = -Wall -Wextra -Wpedantic -Werror
 CFLAGS  ?= -O2 -g
 CFLAGS  += -std=c99 $(WARN) -ffp-contract=off -I.
-TEST_DEFS = -DASH_USE_CCD
-TEST_LIBS = -lccd
+# The unit tests use libccd hulls and CHOLMOD (implicit Euler); run_implicit_cg below runs the
+# implicit suite again without CHOLMOD, through the header's built-in conjugate gradient
+# (quick: ASH_TEST_QUICK=1 in tests/run_all.sh).
+TEST_DEFS = -DASH_USE_CCD -DASH_USE_CHOLMOD
+TEST_LIBS = -lccd -lcholmod
 CXXFLAGS ?= -O2 -g
 CXXFLAGS += -std=c++11 $(WARN) -ffp-contract=off -I.
 LDLIBS  = -lm
@@ -18,7 +21,7 @@ LDLIBS  = -lm
 TEST_SRC = $(wildcard tests/test_*.c)
 TEST_OBJ = $(patsubst tests/%.c,$(BUILD)/%.o,$(TEST_SRC))
 
-.PHONY: all test deps check-build figures figures-run bench install uninstall clean fuzz
+.PHONY: all test deps check-build figures figures-run bench bench-implicit install uninstall clean fuzz
 
 all: $(BUILD)/run_tests
 
@@ -44,13 +47,19 @@ $(BUILD)/run_tests: $(BUILD)/runner.o $(BUILD)/impl.o $(TEST_OBJ)
 $(BUILD)/cpp_check: tests/cpp_check.cpp adaptive_sheet.h | $(BUILD)
 	$(CXX) $(CXXFLAGS) $< -o $@ $(LDLIBS)
 
+# Implicit Euler: the header as C++ with CHOLMOD; the implicit suite without CHOLMOD.
+$(BUILD)/cpp_implicit_check: tests/cpp_implicit_check.cpp adaptive_sheet.h | $(BUILD)
+	$(CXX) $(CXXFLAGS) -DASH_USE_CHOLMOD $< -o $@ -lcholmod $(LDLIBS)
+$(BUILD)/run_implicit_cg: tests/runner.c tests/test_implicit.c tests/test.h adaptive_sheet.h | $(BUILD)
+	$(CC) $(CFLAGS) "-DSUITES(X)=X(implicit)" tests/runner.c tests/test_implicit.c -o $@ $(LDLIBS)
+
 $(BUILD)/accum_%: tests/accum_check.c adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) -DASH_ACCUM=$* $< -o $@ $(LDLIBS)
 
 $(BUILD)/embed_example: examples/embed.c adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) $< -o $@ $(LDLIBS)
 
-check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/fuzz_scene_replay $(BUILD)/fuzz_obj_replay $(DET_BINS) $(BUILD)/bench $(BUILD)/real_float $(BUILD)/scene_test $(BUILD)/ash_run $(BUILD)/figures $(BUILD)/bench_coarsen
+check-build: $(BUILD)/cpp_check $(BUILD)/cpp_implicit_check $(BUILD)/run_implicit_cg $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/fuzz_scene_replay $(BUILD)/fuzz_obj_replay $(DET_BINS) $(BUILD)/bench $(BUILD)/real_float $(BUILD)/scene_test $(BUILD)/ash_run $(BUILD)/figures $(BUILD)/bench_coarsen
 
 test: deps
 	@$(MAKE) --no-print-directory -j$$(nproc 2>/dev/null || echo 2) check-build $(BUILD)/run_tests
@@ -149,6 +158,14 @@ determinism-hashes: $(DET_BINS)
 	  for a in 0 1 2 3; do $(BUILD)/det_scenes_$$a --print examples || exit 1; done; } > tests/determinism_hashes.txt.new
 	@mv tests/determinism_hashes.txt.new tests/determinism_hashes.txt
 	@echo "wrote tests/determinism_hashes.txt"; cat tests/determinism_hashes.txt
+
+# make bench-implicit: implicit (CHOLMOD) against explicit Euler at equal error on hanging
+# sheets (tools/bench/bench_implicit.c); one run's output is in tools/bench/results/implicit.txt.
+$(BUILD)/bench_implicit: tools/bench/bench_implicit.c adaptive_sheet.h | $(BUILD)
+	$(CC) $(CFLAGS) -DASH_USE_CHOLMOD $< -o $@ -lcholmod $(LDLIBS)
+bench-implicit: deps $(BUILD)/bench_implicit
+	@mkdir -p bench-out
+	$(BUILD)/bench_implicit --seconds 0.25 --csv bench-out/implicit.csv | tee bench-out/implicit.txt
 
 # Float storage (ASH_REAL) and the header under clang, when present.
 $(BUILD)/real_float: tests/accum_check.c adaptive_sheet.h | $(BUILD)
