@@ -47,10 +47,14 @@ $(BUILD)/cpp_check: tests/cpp_check.cpp adaptive_sheet.h | $(BUILD)
 $(BUILD)/accum_%: tests/accum_check.c adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) -DASH_ACCUM=$* $< -o $@ $(LDLIBS)
 
+# The portable spring loop without the SSE2 kernel (both must give the same bits).
+$(BUILD)/accum_nosimd: tests/accum_check.c adaptive_sheet.h | $(BUILD)
+	$(CC) $(CFLAGS) -DASH_NO_SIMD -DASH_ACCUM=1 $< -o $@ $(LDLIBS)
+
 $(BUILD)/embed_example: examples/embed.c adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) $< -o $@ $(LDLIBS)
 
-check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/bench $(BUILD)/real_float $(BUILD)/scene_test $(BUILD)/ash_run $(BUILD)/figures
+check-build: $(BUILD)/cpp_check $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/accum_nosimd $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/bench $(BUILD)/real_float $(BUILD)/scene_test $(BUILD)/ash_run $(BUILD)/figures
 
 test: deps
 	@$(MAKE) --no-print-directory check-build $(BUILD)/run_tests

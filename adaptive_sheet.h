@@ -601,6 +601,8 @@ typedef struct ash__grid {
     int nsprings, springs_valid;
     ash_real *fx, *fy, *fz;  /* consistent rule: scattered spring forces */
     int32_t *hash_start, *hash_items; /* uniform grid over leaf bounds: cell -> leaves */
+    double *kscratch;        /* force kernels: per-spring forces of one sub-step (see >>forces) */
+    int32_t *kslot;          /* force kernels: grid index -> position in by_level */
     int hash_dim[3], hash_items_n;
     double hash_lo[3], hash_cell;
     void *block;             /* one allocation holds every array above */
@@ -632,6 +634,7 @@ struct ash_sheet {
     struct ash__body *bodies;
     int nbodies, bodies_cap;
     double feature_distance;
+    int general_kernels;     /* 1: every force through the general gather (tests compare) */
     char err[256];
 };
 
@@ -715,6 +718,15 @@ static ash_result ash__grid_geometry(int nx, int ny, int room, ash__grid *g)
     return ASH_OK;
 }
 
+/* Doubles of force-kernel scratch: 4 forward directions x (fx, fy, fz, len^2) per active mass
+   (paper rule), or 3 per spring (consistent rule: at most 4 per cell plus the outline). */
+static size_t ash__kscratch_doubles(const ash__grid *g)
+{
+    size_t per_mass = 16u * g->core_nodes;
+    size_t per_spring = 3u * (4u * g->core_nodes + 4u * (size_t)(g->core_w + g->core_h));
+    return per_mass > per_spring ? per_mass : per_spring;
+}
+
 /* Carves every room-sized array out of one block, so a grid is allocated (and can fail) in one
    place. explicit_pending: allocate the pending arrays only for explicit Euler. */
 static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int explicit_pending)
@@ -725,7 +737,9 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     unsigned char *base;
     double total_d = (double)n * (3.0 + 4.0 * sizeof(ash_real) + 2.0 * nbuf * sizeof(ash_real)) +
                      (double)c * (31.0 * sizeof(int32_t) + 6.0 * sizeof(float) + sizeof(ash__undo) + 5.0 * sizeof(ash__spring)) +
-                     3.0 * (double)n * sizeof(ash_real) + 64.0 * 44;
+                     3.0 * (double)n * sizeof(ash_real) + 64.0 * 46 +
+                     (double)c * (16.0 * sizeof(double)) + 12.0 * sizeof(double) * (double)(g->core_w + g->core_h) +
+                     (double)n * sizeof(int32_t);
     if (total_d > (double)((size_t)-1) / 2) return ASH_ERR_SIZE;
     sizes[count++] = n;                 /* level */
     sizes[count++] = n;                 /* flags */
@@ -743,6 +757,8 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     sizes[count++] = reals; sizes[count++] = reals; sizes[count++] = reals; /* fx fy fz */
     sizes[count++] = sizeof(int32_t) * (4 * c + 2); /* hash cells */
     sizes[count++] = sizeof(int32_t) * 16 * c;      /* hash items */
+    sizes[count++] = sizeof(double) * ash__kscratch_doubles(g); /* kscratch */
+    sizes[count++] = sizeof(int32_t) * n;           /* kslot */
     ASH_ASSERT(count <= sizeof sizes / sizeof sizes[0]);
     g->block_size = 0;
     for (k = 0; k < count; k++) g->block_size += (sizes[k] + 63u) & ~(size_t)63u;
@@ -788,6 +804,8 @@ static ash_result ash__grid_alloc(const ash_allocator *al, ash__grid *g, int exp
     ASH__CARVE(g->fz, ash_real);
     ASH__CARVE(g->hash_start, int32_t);
     ASH__CARVE(g->hash_items, int32_t);
+    ASH__CARVE(g->kscratch, double);
+    ASH__CARVE(g->kslot, int32_t);
 #undef ASH__CARVE
     g->nleaf = 0;
     g->leaf_valid = 0;
@@ -1107,6 +1125,20 @@ static int ash__neighbour(const ash_sheet *s, const ash__buf *b, size_t idx, int
 
 /* >>forces ----------------------------------------------------------------------------- */
 
+#ifdef __cplusplus
+#define ASH__RESTRICT __restrict
+#else
+#define ASH__RESTRICT restrict
+#endif
+/* SSE2 spring kernel (x86-64 always has SSE2); ASH_NO_SIMD keeps the portable loop only. Both
+   give the same bits, and the tests build both. */
+#if defined(__SSE2__) && !defined(ASH_NO_SIMD)
+#define ASH__SIMD 1
+#include <emmintrin.h>
+#else
+#define ASH__SIMD 0
+#endif
+
 /* Adds the user's external force on the mass at idx to f. */
 static void ash__external_force(const ash_sheet *s, const ash__buf *b, size_t idx, double m, double t, double f[3])
 {
@@ -1121,49 +1153,49 @@ static void ash__external_force(const ash_sheet *s, const ash__buf *b, size_t id
     f[0] += fe[0]; f[1] += fe[1]; f[2] += fe[2];
 }
 
-/* Acceleration of the mass at idx (level lev) from the state in b at time t: its level's 8
-   springs, gravity and the external force. Springs whose ends coincide have no direction and
-   are skipped (they exert no force until the ends separate). Returns the springs evaluated. */
-static int ash__accel(const ash_sheet *s, const ash__buf *b, size_t idx, int lev, double t,
-                      double a[3])
+/* Force on the mass with state p (x, y, z, vx, vy, vz) from its spring to lattice point q
+   (level byte lq, not OUTSIDE) with rest length rest. Returns 0, and no force, when the ends
+   coincide: the spring has no direction and exerts nothing until they separate. */
+static int ash__spring_term(const ash_sheet *s, const ash__buf *b, size_t q, uint8_t lq,
+                            const double p[6], double rest, double k, double c, double f3[3])
 {
-    const ash__grid *g = &s->g;
-    const double px = b->x[idx], py = b->y[idx], pz = b->z[idx];
-    const double pvx = b->vx[idx], pvy = b->vy[idx], pvz = b->vz[idx];
-    const double k = s->k[lev], c = s->c[lev], m = g->mass[idx], im = g->inv_mass[idx];
-    const int32_t *off = s->off[lev];
-    const double *rest = s->rest[lev];
-    ash__acc fx, fy, fz;
-    int d, n = 0;
-    ASH__ACC_ZERO(fx); ASH__ACC_ZERO(fy); ASH__ACC_ZERO(fz);
-    for (d = 0; d < ASH__DIRS; d++) {
-        size_t q = (size_t)((ptrdiff_t)idx + off[d]);
-        uint8_t lq = g->level[q];
-        double qs[6], dx, dy, dz, len2, len, inv, ext, rate, f;
-        if (lq == ASH__OUTSIDE) continue;
-        if (lq != ASH__INACTIVE) { /* the common case: read the neighbour directly */
-            qs[0] = b->x[q]; qs[1] = b->y[q]; qs[2] = b->z[q];
-            qs[3] = b->vx[q]; qs[4] = b->vy[q]; qs[5] = b->vz[q];
-        } else {
-            int i, j;
-            ash__ij(g, q, &i, &j);
-            ash__state_at(s, b, i, j, qs);
-        }
-        dx = qs[0] - px; dy = qs[1] - py; dz = qs[2] - pz;
-        len2 = dx * dx + dy * dy + dz * dz;
-        if (!(len2 > 0.0)) continue;
-        len = sqrt(len2);
-        inv = 1.0 / len;
-        dx *= inv; dy *= inv; dz *= inv;
-        ext = len - rest[d];
-        rate = (qs[3] - pvx) * dx + (qs[4] - pvy) * dy + (qs[5] - pvz) * dz;
-        f = k * ext + c * rate;
-        ASH__ACC_ADD(fx, f * dx); ASH__ACC_ADD(fy, f * dy); ASH__ACC_ADD(fz, f * dz);
-        n++;
+    double qs[6], dx, dy, dz, len2, len, inv, ext, rate, f;
+    if (lq != ASH__INACTIVE) { /* the common case: read the neighbour directly */
+        qs[0] = b->x[q]; qs[1] = b->y[q]; qs[2] = b->z[q];
+        qs[3] = b->vx[q]; qs[4] = b->vy[q]; qs[5] = b->vz[q];
+    } else {
+        int i, j;
+        ash__ij(&s->g, q, &i, &j);
+        ash__state_at(s, b, i, j, qs);
     }
-    ASH__ACC_ADD(fx, m * (s->desc.gravity[0] - s->desc.drag * pvx));
-    ASH__ACC_ADD(fy, m * (s->desc.gravity[1] - s->desc.drag * pvy));
-    ASH__ACC_ADD(fz, m * (s->desc.gravity[2] - s->desc.drag * pvz));
+    dx = qs[0] - p[0]; dy = qs[1] - p[1]; dz = qs[2] - p[2];
+    len2 = dx * dx + dy * dy + dz * dz;
+    if (!(len2 > 0.0)) return 0;
+    len = sqrt(len2);
+    inv = 1.0 / len;
+    dx *= inv; dy *= inv; dz *= inv;
+    ext = len - rest;
+    rate = (qs[3] - p[3]) * dx + (qs[4] - p[4]) * dy + (qs[5] - p[5]) * dz;
+    f = k * ext + c * rate;
+    f3[0] = f * dx; f3[1] = f * dy; f3[2] = f * dz;
+    return 1;
+}
+
+static inline void ash__load_state(const ash__buf *b, size_t idx, double p[6])
+{
+    p[0] = b->x[idx]; p[1] = b->y[idx]; p[2] = b->z[idx];
+    p[3] = b->vx[idx]; p[4] = b->vy[idx]; p[5] = b->vz[idx];
+}
+
+/* Adds gravity, drag and the external force to the spring forces gathered in f, and turns the
+   sum into the acceleration a. */
+static inline void ash__accel_finish(const ash_sheet *s, const ash__buf *b, size_t idx, const double p[6],
+                                     double t, ash__acc fx, ash__acc fy, ash__acc fz, double a[3])
+{
+    const double m = s->g.mass[idx], im = s->g.inv_mass[idx];
+    ASH__ACC_ADD(fx, m * (s->desc.gravity[0] - s->desc.drag * p[3]));
+    ASH__ACC_ADD(fy, m * (s->desc.gravity[1] - s->desc.drag * p[4]));
+    ASH__ACC_ADD(fz, m * (s->desc.gravity[2] - s->desc.drag * p[5]));
     if (s->desc.force) {
         double fe[3] = {0, 0, 0};
         ash__external_force(s, b, idx, m, t, fe);
@@ -1172,8 +1204,218 @@ static int ash__accel(const ash_sheet *s, const ash__buf *b, size_t idx, int lev
     a[0] = ASH__ACC_GET(fx) * im;
     a[1] = ASH__ACC_GET(fy) * im;
     a[2] = ASH__ACC_GET(fz) * im;
+}
+
+/* Acceleration of the mass at idx (level lev) from the state in b at time t: its level's 8
+   springs in direction order, gravity and the external force. Returns the springs evaluated.
+   This is the general gather: any neighbour (virtual, other level, outside). */
+static int ash__accel(const ash_sheet *s, const ash__buf *b, size_t idx, int lev, double t,
+                      double a[3])
+{
+    const ash__grid *g = &s->g;
+    const double k = s->k[lev], c = s->c[lev];
+    const int32_t *off = s->off[lev];
+    const double *rest = s->rest[lev];
+    double p[6];
+    ash__acc fx, fy, fz;
+    int d, n = 0;
+    ash__load_state(b, idx, p);
+    ASH__ACC_ZERO(fx); ASH__ACC_ZERO(fy); ASH__ACC_ZERO(fz);
+    for (d = 0; d < ASH__DIRS; d++) {
+        size_t q = (size_t)((ptrdiff_t)idx + off[d]);
+        uint8_t lq = g->level[q];
+        double f3[3];
+        if (lq == ASH__OUTSIDE || !ash__spring_term(s, b, q, lq, p, rest[d], k, c, f3)) continue;
+        ASH__ACC_ADD(fx, f3[0]); ASH__ACC_ADD(fy, f3[1]); ASH__ACC_ADD(fz, f3[2]);
+        n++;
+    }
+    ash__accel_finish(s, b, idx, p, t, fx, fy, fz, a);
     return n;
 }
+
+/* The fast path of the paper rule. A spring between two masses of one level is evaluated once,
+   from its lower end, by ash__level_springs; the upper end's gather takes the negation. Seen from
+   either end dx, the rate and f * dx negate exactly (no fused multiply-add: -ffp-contract=off),
+   and each gather adds the same terms in the same direction order as ash__accel, so the sums,
+   and the results, are bit-identical to the general gather's, at half the square roots and
+   divisions, and the spring pass runs over contiguous rows. kscratch holds, for each forward
+   direction 0, 2, 4, 6 (dir = d / 2), four arrays of core_nodes doubles: the force on the lower
+   end (x, y, z) and len^2 (a spring with len^2 not > 0 is skipped, as in ash__spring_term),
+   indexed by the mass's position in by_level (kslot). */
+static double *ash__kforce(const ash__grid *g, int dir)
+{
+    return g->kscratch + (size_t)dir * 4u * g->core_nodes;
+}
+
+/* One forward direction's springs from a run of n masses p0, p0 + sp, ... (one row of one level)
+   to their neighbours at +qoff: force on the run's mass into out[t], out[cn + t], out[2 cn + t]
+   and len^2 into out[3 cn + t]. Neighbours not of the run's level give values nobody reads.
+   Returns 1 if a len^2 is not > 0 (those unread values included). */
+static int ash__spring_run(const ash__buf *b, ptrdiff_t p0, ptrdiff_t sp, ptrdiff_t qoff, int n,
+                            double k, double c, double rest, double *ASH__RESTRICT out, size_t cn)
+{
+    const ash_real *ASH__RESTRICT x = b->x, *ASH__RESTRICT y = b->y, *ASH__RESTRICT z = b->z;
+    const ash_real *ASH__RESTRICT vx = b->vx, *ASH__RESTRICT vy = b->vy, *ASH__RESTRICT vz = b->vz;
+    int t, flat = 0;
+    for (t = 0; t < n; t++) {
+        ptrdiff_t p = p0 + t * sp, q = p + qoff;
+        double dx = (double)x[q] - (double)x[p], dy = (double)y[q] - (double)y[p];
+        double dz = (double)z[q] - (double)z[p];
+        double len2 = dx * dx + dy * dy + dz * dz, len = sqrt(len2), inv = 1.0 / len, rate, f;
+        dx *= inv; dy *= inv; dz *= inv;
+        rate = ((double)vx[q] - (double)vx[p]) * dx + ((double)vy[q] - (double)vy[p]) * dy +
+               ((double)vz[q] - (double)vz[p]) * dz;
+        f = k * (len - rest) + c * rate;
+        out[t] = f * dx; out[cn + t] = f * dy; out[2 * cn + t] = f * dz; out[3 * cn + t] = len2;
+        flat |= !(len2 > 0.0);
+    }
+    return flat;
+}
+
+#if ASH__SIMD
+/* ash__spring_run for sp = 1 and double storage, two springs at a time through SSE2: the same
+   IEEE operations in the same order as the scalar loop (no fused multiply-add exists in SSE2),
+   so the same bits. The scalar loop takes an odd last spring. */
+static int ash__spring_run_sse2(const ash__buf *b, ptrdiff_t p0, ptrdiff_t qoff, int n, double k,
+                                double c, double rest, double *ASH__RESTRICT out, size_t cn)
+{
+    const double *x = (const double *)(const void *)b->x + p0, *y = (const double *)(const void *)b->y + p0;
+    const double *z = (const double *)(const void *)b->z + p0, *vx = (const double *)(const void *)b->vx + p0;
+    const double *vy = (const double *)(const void *)b->vy + p0, *vz = (const double *)(const void *)b->vz + p0;
+    const __m128d one = _mm_set1_pd(1.0), zero = _mm_setzero_pd(), kk = _mm_set1_pd(k);
+    const __m128d cc = _mm_set1_pd(c), rr = _mm_set1_pd(rest);
+    int t, ok = 3;
+    for (t = 0; t + 2 <= n; t += 2) {
+        __m128d dx = _mm_sub_pd(_mm_loadu_pd(x + t + qoff), _mm_loadu_pd(x + t));
+        __m128d dy = _mm_sub_pd(_mm_loadu_pd(y + t + qoff), _mm_loadu_pd(y + t));
+        __m128d dz = _mm_sub_pd(_mm_loadu_pd(z + t + qoff), _mm_loadu_pd(z + t));
+        __m128d len2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy)), _mm_mul_pd(dz, dz));
+        __m128d len = _mm_sqrt_pd(len2), inv = _mm_div_pd(one, len), rate, f;
+        dx = _mm_mul_pd(dx, inv); dy = _mm_mul_pd(dy, inv); dz = _mm_mul_pd(dz, inv);
+        rate = _mm_add_pd(
+            _mm_add_pd(_mm_mul_pd(_mm_sub_pd(_mm_loadu_pd(vx + t + qoff), _mm_loadu_pd(vx + t)), dx),
+                       _mm_mul_pd(_mm_sub_pd(_mm_loadu_pd(vy + t + qoff), _mm_loadu_pd(vy + t)), dy)),
+            _mm_mul_pd(_mm_sub_pd(_mm_loadu_pd(vz + t + qoff), _mm_loadu_pd(vz + t)), dz));
+        f = _mm_add_pd(_mm_mul_pd(kk, _mm_sub_pd(len, rr)), _mm_mul_pd(cc, rate));
+        _mm_storeu_pd(out + t, _mm_mul_pd(f, dx));
+        _mm_storeu_pd(out + cn + t, _mm_mul_pd(f, dy));
+        _mm_storeu_pd(out + 2 * cn + t, _mm_mul_pd(f, dz));
+        _mm_storeu_pd(out + 3 * cn + t, len2);
+        ok &= _mm_movemask_pd(_mm_cmpgt_pd(len2, zero));
+    }
+    return (ok != 3) | ash__spring_run(b, p0 + t, 1, qoff, n - t, k, c, rest, out + t, cn);
+}
+#endif
+
+/* One forward direction's springs of a run: the SSE2 kernel where it applies. */
+static int ash__spring_run_any(const ash__buf *b, ptrdiff_t p0, ptrdiff_t sp, ptrdiff_t qoff, int n,
+                               double k, double c, double rest, double *out, size_t cn)
+{
+#if ASH__SIMD
+    if (sp == 1 && sizeof(ash_real) == sizeof(double))
+        return ash__spring_run_sse2(b, p0, qoff, n, k, c, rest, out, cn);
+#endif
+    return ash__spring_run(b, p0, sp, qoff, n, k, c, rest, out, cn);
+}
+
+/* 1 if a spring of the run (at out, see ash__spring_run) joins two level-lev masses whose ends
+   coincide. */
+static int ash__run_has_flat_spring(const ash__grid *g, ptrdiff_t p0, ptrdiff_t sp, ptrdiff_t qoff,
+                                    int n, int lev, const double *out)
+{
+    int t;
+    for (t = 0; t < n; t++)
+        if (g->level[p0 + t * sp + qoff] == lev && !(out[3 * g->core_nodes + t] > 0.0)) return 1;
+    return 0;
+}
+
+/* Evaluates the springs among the masses of level lev once each (see ash__kforce). Returns 1
+   if one of them has coincident ends, so the gather must test len^2 (rare: a collapsed sheet). */
+static int ash__level_springs(ash_sheet *s, const ash__buf *b, int lev)
+{
+    ash__grid *g = &s->g;
+    const int32_t *list = g->by_level;
+    int k0 = s->level_start[lev], end = s->level_start[lev + 1], k1, d, flat = 0;
+    ptrdiff_t sp = (ptrdiff_t)1 << (g->room - lev);
+    for (k1 = k0; k1 < end; k1++) g->kslot[list[k1]] = k1;
+    while (k0 < end) { /* runs: consecutive masses of one row of the level */
+        k1 = k0 + 1;
+        while (k1 < end && list[k1] == list[k1 - 1] + sp) k1++;
+        for (d = 0; d < ASH__DIRS; d += 2) {
+            double *out = ash__kforce(g, d >> 1) + k0;
+            if (ash__spring_run_any(b, list[k0], sp, s->off[lev][d], k1 - k0, s->k[lev], s->c[lev],
+                                    s->rest[lev][d], out, g->core_nodes) > 0)
+                flat |= ash__run_has_flat_spring(g, list[k0], sp, s->off[lev][d], k1 - k0, lev, out);
+        }
+        k0 = k1;
+    }
+    return flat;
+}
+
+/* One term of ash__accel_fast, direction d (a constant at each use, so the parity tests fold):
+   the same-level spring from kscratch (negated from the upper end), else the general term.
+   checked: test len^2 (some same-level spring of the sub-step has coincident ends). */
+#define ASH__GATHER(d)                                                                          \
+    do {                                                                                        \
+        size_t q_ = (size_t)((ptrdiff_t)idx + off[d]);                                          \
+        uint8_t lq_ = g->level[q_];                                                             \
+        double f3_[3];                                                                          \
+        if (lq_ == ASH__OUTSIDE) break;                                                         \
+        if (lq_ == lev) {                                                                       \
+            const double *kf_ = g->kscratch + (size_t)((d) >> 1) * 4u * cn;                     \
+            size_t sl_ = ((d) & 1) ? (size_t)g->kslot[q_] : slot;                               \
+            if (checked && !(kf_[3 * cn + sl_] > 0.0)) break;                                   \
+            if ((d) & 1) { f3_[0] = -kf_[sl_]; f3_[1] = -kf_[cn + sl_]; f3_[2] = -kf_[2 * cn + sl_]; } \
+            else { f3_[0] = kf_[sl_]; f3_[1] = kf_[cn + sl_]; f3_[2] = kf_[2 * cn + sl_]; }     \
+        } else if (!ash__spring_term(s, b, q_, lq_, p, rest[d], k, c, f3_)) {                   \
+            break;                                                                              \
+        }                                                                                       \
+        ASH__ACC_ADD(fx, f3_[0]); ASH__ACC_ADD(fy, f3_[1]); ASH__ACC_ADD(fz, f3_[2]);           \
+        n++;                                                                                    \
+    } while (0)
+
+static int ash__all_neighbours_at(const ash__grid *g, size_t idx, const int32_t *off, int lev)
+{
+    const uint8_t *l = g->level;
+    const ptrdiff_t i = (ptrdiff_t)idx;
+    return (l[i + off[0]] == lev) & (l[i + off[1]] == lev) & (l[i + off[2]] == lev) &
+           (l[i + off[3]] == lev) & (l[i + off[4]] == lev) & (l[i + off[5]] == lev) &
+           (l[i + off[6]] == lev) & (l[i + off[7]] == lev);
+}
+
+/* ash__accel with the springs to same-level masses read from ash__level_springs. */
+static int ash__accel_fast(const ash_sheet *s, const ash__buf *b, size_t idx, int lev, double t,
+                           int checked, double a[3])
+{
+    const ash__grid *g = &s->g;
+    const double k = s->k[lev], c = s->c[lev];
+    const int32_t *off = s->off[lev];
+    const double *rest = s->rest[lev];
+    const size_t cn = g->core_nodes, slot = (size_t)g->kslot[idx];
+    double p[6];
+    ash__acc fx, fy, fz;
+    int n = 0;
+    ash__load_state(b, idx, p);
+    ASH__ACC_ZERO(fx); ASH__ACC_ZERO(fy); ASH__ACC_ZERO(fz);
+    if (!checked && ash__all_neighbours_at(g, idx, off, lev)) { /* the interior of a level */
+#define ASH__PAIR(d)                                                                            \
+        do {                                                                                    \
+            const double *kf = g->kscratch + (size_t)(d) * 2u * cn;                             \
+            size_t up = (size_t)g->kslot[(ptrdiff_t)idx + off[(d) + 1]];                        \
+            ASH__ACC_ADD(fx, kf[slot]); ASH__ACC_ADD(fy, kf[cn + slot]); ASH__ACC_ADD(fz, kf[2 * cn + slot]); \
+            ASH__ACC_ADD(fx, -kf[up]); ASH__ACC_ADD(fy, -kf[cn + up]); ASH__ACC_ADD(fz, -kf[2 * cn + up]); \
+        } while (0)
+        ASH__PAIR(0); ASH__PAIR(2); ASH__PAIR(4); ASH__PAIR(6);
+#undef ASH__PAIR
+        n = ASH__DIRS;
+    } else {
+        ASH__GATHER(0); ASH__GATHER(1); ASH__GATHER(2); ASH__GATHER(3);
+        ASH__GATHER(4); ASH__GATHER(5); ASH__GATHER(6); ASH__GATHER(7);
+    }
+    ash__accel_finish(s, b, idx, p, t, fx, fy, fz, a);
+    return n;
+}
+#undef ASH__GATHER
 
 /* >>integrate -------------------------------------------------------------------------- */
 
@@ -1190,7 +1432,13 @@ static void ash__advance(ash_sheet *s, const int32_t *list, int n, int lmin, int
     ash__buf *b = &g->buf[s->cur ^ 1];
     int L = s->desc.max_level, expl = ash__is_explicit(s), k;
     int64_t evals = 0;
+    /* the fast gather needs every due level's spring pass: whole sub-steps only (re-runs after
+       a refinement touch a few masses and take the general gather) */
+    int fast = !s->general_kernels && list == g->active && n == s->level_start[ASH_MAX_LEVEL + 1];
+    int flat = 0;
     if (s->desc.rule == ASH_RULE_CONSISTENT) { ash__advance_consistent(s, t, dtf); return; }
+    if (fast)
+        for (k = lmin; k <= s->finest; k++) flat |= ash__level_springs(s, a, k);
     for (k = 0; k < n; k++) {
         size_t i = (size_t)list[k];
         int lev = g->level[i];
@@ -1200,7 +1448,7 @@ static void ash__advance(ash_sheet *s, const int32_t *list, int n, int lmin, int
         if (g->flags[i] & ASH__FLAG_CLAMPED) continue;
         if (due) {
             double dtl = ash__dt_level(s, lev);
-            evals += ash__accel(s, a, i, lev, t, acc);
+            evals += fast ? ash__accel_fast(s, a, i, lev, t, flat, acc) : ash__accel(s, a, i, lev, t, acc);
             acc[0] *= dtl; acc[1] *= dtl; acc[2] *= dtl;
         }
         if (expl) {
@@ -1696,6 +1944,46 @@ static double ash__spring_force(const ash_sheet *s, const ash__buf *b, const ash
     return 0.5 * k * ext * ext;
 }
 
+/* ash__spring_force for a spring whose ends are both masses, without the energy: the same
+   operations in the same order, so the same bits. */
+static void ash__spring_force_direct(const ash__buf *ASH__RESTRICT b, const ash__spring *sp,
+                                     double k, double *ASH__RESTRICT f)
+{
+    size_t a = (size_t)sp->a, q = (size_t)sp->b;
+    double d0 = (double)b->x[q] - (double)b->x[a], d1 = (double)b->y[q] - (double)b->y[a];
+    double d2 = (double)b->z[q] - (double)b->z[a];
+    double len = sqrt(d0 * d0 + d1 * d1 + d2 * d2), ext = len - sp->rest, rate, mag;
+    if (!(len > 0)) { f[0] = f[1] = f[2] = 0; return; }
+    d0 /= len; d1 /= len; d2 /= len;
+    rate = ((double)b->vx[q] - (double)b->vx[a]) * d0 + ((double)b->vy[q] - (double)b->vy[a]) * d1 +
+           ((double)b->vz[q] - (double)b->vz[a]) * d2;
+    mag = k * ext + sp->damping * rate;
+    f[0] = mag * d0; f[1] = mag * d1; f[2] = mag * d2;
+}
+
+/* The fast path: every spring's force first (into kscratch, 3 per spring), then the scatter in
+   spring order, so each mass's sum takes its terms in the order of the general loop. The force
+   pass has no stores into the sums it would wait on, and reads masses directly. */
+static void ash__spring_forces_fast(ash_sheet *s, const ash__buf *b)
+{
+    ash__grid *g = &s->g;
+    double *f = g->kscratch;
+    int k;
+    for (k = 0; k < g->nsprings; k++) {
+        const ash__spring *sp = &g->springs[k];
+        if (ash__active(g, (size_t)sp->a) && ash__active(g, (size_t)sp->b))
+            ash__spring_force_direct(b, sp, s->desc.stiffness, f + 3 * k);
+        else
+            ash__spring_force(s, b, sp, f + 3 * k);
+    }
+    for (k = 0; k < g->nsprings; k++) {
+        double r[3];
+        r[0] = -f[3 * k]; r[1] = -f[3 * k + 1]; r[2] = -f[3 * k + 2];
+        ash__spring_scatter(s, (size_t)g->springs[k].a, f + 3 * k);
+        ash__spring_scatter(s, (size_t)g->springs[k].b, r);
+    }
+}
+
 /* Spring forces of the whole sheet from buffer b into g->fx/fy/fz of the active masses. */
 static void ash__spring_forces(ash_sheet *s, const ash__buf *b)
 {
@@ -1703,13 +1991,15 @@ static void ash__spring_forces(ash_sheet *s, const ash__buf *b)
     int k, n = s->level_start[ASH_MAX_LEVEL + 1];
     ash__ensure_springs(s);
     for (k = 0; k < n; k++) { size_t i = (size_t)g->active[k]; g->fx[i] = g->fy[i] = g->fz[i] = 0; }
-    for (k = 0; k < g->nsprings; k++) {
-        double f[3], r[3];
-        ash__spring_force(s, b, &g->springs[k], f);
-        ash__spring_scatter(s, (size_t)g->springs[k].a, f);
-        r[0] = -f[0]; r[1] = -f[1]; r[2] = -f[2];
-        ash__spring_scatter(s, (size_t)g->springs[k].b, r);
-    }
+    if (!s->general_kernels) ash__spring_forces_fast(s, b);
+    else
+        for (k = 0; k < g->nsprings; k++) {
+            double f[3], r[3];
+            ash__spring_force(s, b, &g->springs[k], f);
+            ash__spring_scatter(s, (size_t)g->springs[k].a, f);
+            r[0] = -f[0]; r[1] = -f[1]; r[2] = -f[2];
+            ash__spring_scatter(s, (size_t)g->springs[k].b, r);
+        }
     s->stats.spring_evals += g->nsprings;
 }
 

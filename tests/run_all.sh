@@ -18,7 +18,8 @@ count_runner() { # name, binary: adds its own "N passed, N failed"
   rm -f "$log"
 }
 check "header compiles and runs as C++" "$B/cpp_check"
-for a in 0 1 2 3; do check "accumulation type ASH_ACCUM=$a" "$B/accum_$a"; done
+for a in 0 1 2 3; do check "accumulation type ASH_ACCUM=$a (fast kernels = general gather)" "$B/accum_$a"; done
+check "portable spring loop (ASH_NO_SIMD) = general gather" "$B/accum_nosimd"
 check "float storage (ASH_REAL=float)" "$B/real_float"
 if command -v clang-14 >/dev/null 2>&1; then
   check "header under clang-14 -Wall -Wextra -Wpedantic -Werror (C99 and C++)" bash -c "clang-14 -std=c99 -Wall -Wextra -Wpedantic -Werror -I. -DASH_USE_CCD -c tests/impl.c -o $B/impl_clang.o && clang++-14 -std=c++11 -Wall -Wextra -Wpedantic -Werror -I. tests/cpp_check.cpp -o $B/cpp_clang -lm && $B/cpp_clang"
