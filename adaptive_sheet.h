@@ -1247,21 +1247,24 @@ static double *ash__kforce(const ash__grid *g, int dir)
     return g->kscratch + (size_t)dir * 4u * g->core_nodes;
 }
 
-/* One forward direction's springs from a run of n masses p0, p0 + sp, ... (one row of one level)
-   to their neighbours at +qoff: force on the run's mass into out[t], out[cn + t], out[2 cn + t]
-   and len^2 into out[3 cn + t]. Neighbours not of the run's level give values nobody reads.
-   Returns 1 if a len^2 is not > 0 (those unread values included). */
-static int ash__spring_run(const ash__buf *b, ptrdiff_t p0, ptrdiff_t sp, ptrdiff_t qoff, int n,
-                            double k, double c, double rest, double *ASH__RESTRICT out, size_t cn)
+/* One forward direction's springs from a run of n level-lev masses p0, p0 + sp, ... (one row of
+   the level) to their neighbours at +qoff: force on the run's mass into out[t], out[cn + t],
+   out[2 cn + t] and len^2 into out[3 cn + t], for neighbours of level lev only (the gather reads
+   no other slot). Returns 1 if one of those len^2 is not > 0. */
+static int ash__spring_run(const ash__buf *b, const uint8_t *level, int lev, ptrdiff_t p0,
+                           ptrdiff_t sp, ptrdiff_t qoff, int n, double k, double c, double rest,
+                           double *ASH__RESTRICT out, size_t cn)
 {
     const ash_real *ASH__RESTRICT x = b->x, *ASH__RESTRICT y = b->y, *ASH__RESTRICT z = b->z;
     const ash_real *ASH__RESTRICT vx = b->vx, *ASH__RESTRICT vy = b->vy, *ASH__RESTRICT vz = b->vz;
     int t, flat = 0;
     for (t = 0; t < n; t++) {
         ptrdiff_t p = p0 + t * sp, q = p + qoff;
-        double dx = (double)x[q] - (double)x[p], dy = (double)y[q] - (double)y[p];
-        double dz = (double)z[q] - (double)z[p];
-        double len2 = dx * dx + dy * dy + dz * dz, len = sqrt(len2), inv = 1.0 / len, rate, f;
+        double dx, dy, dz, len2, len, inv, rate, f;
+        if (level[q] != lev) continue;
+        dx = (double)x[q] - (double)x[p]; dy = (double)y[q] - (double)y[p];
+        dz = (double)z[q] - (double)z[p];
+        len2 = dx * dx + dy * dy + dz * dz; len = sqrt(len2); inv = 1.0 / len;
         dx *= inv; dy *= inv; dz *= inv;
         rate = ((double)vx[q] - (double)vx[p]) * dx + ((double)vy[q] - (double)vy[p]) * dy +
                ((double)vz[q] - (double)vz[p]) * dz;
@@ -1275,9 +1278,11 @@ static int ash__spring_run(const ash__buf *b, ptrdiff_t p0, ptrdiff_t sp, ptrdif
 #if ASH__SIMD
 /* ash__spring_run for sp = 1 and double storage, two springs at a time through SSE2: the same
    IEEE operations in the same order as the scalar loop (no fused multiply-add exists in SSE2),
-   so the same bits. The scalar loop takes an odd last spring. */
-static int ash__spring_run_sse2(const ash__buf *b, ptrdiff_t p0, ptrdiff_t qoff, int n, double k,
-                                double c, double rest, double *ASH__RESTRICT out, size_t cn)
+   so the same bits. It computes every neighbour, of any level (the loads stay inside the grid's
+   padding), and returns 1 if any len^2 is not > 0; the scalar loop takes an odd last spring. */
+static int ash__spring_run_sse2(const ash__buf *b, const uint8_t *level, int lev, ptrdiff_t p0,
+                                ptrdiff_t qoff, int n, double k, double c, double rest,
+                                double *ASH__RESTRICT out, size_t cn)
 {
     const double *x = (const double *)(const void *)b->x + p0, *y = (const double *)(const void *)b->y + p0;
     const double *z = (const double *)(const void *)b->z + p0, *vx = (const double *)(const void *)b->vx + p0;
@@ -1303,19 +1308,20 @@ static int ash__spring_run_sse2(const ash__buf *b, ptrdiff_t p0, ptrdiff_t qoff,
         _mm_storeu_pd(out + 3 * cn + t, len2);
         ok &= _mm_movemask_pd(_mm_cmpgt_pd(len2, zero));
     }
-    return (ok != 3) | ash__spring_run(b, p0 + t, 1, qoff, n - t, k, c, rest, out + t, cn);
+    return (ok != 3) | ash__spring_run(b, level, lev, p0 + t, 1, qoff, n - t, k, c, rest, out + t, cn);
 }
 #endif
 
 /* One forward direction's springs of a run: the SSE2 kernel where it applies. */
-static int ash__spring_run_any(const ash__buf *b, ptrdiff_t p0, ptrdiff_t sp, ptrdiff_t qoff, int n,
-                               double k, double c, double rest, double *out, size_t cn)
+static int ash__spring_run_any(const ash__buf *b, const uint8_t *level, int lev, ptrdiff_t p0,
+                               ptrdiff_t sp, ptrdiff_t qoff, int n, double k, double c, double rest,
+                               double *out, size_t cn)
 {
 #if ASH__SIMD
     if (sp == 1 && sizeof(ash_real) == sizeof(double))
-        return ash__spring_run_sse2(b, p0, qoff, n, k, c, rest, out, cn);
+        return ash__spring_run_sse2(b, level, lev, p0, qoff, n, k, c, rest, out, cn);
 #endif
-    return ash__spring_run(b, p0, sp, qoff, n, k, c, rest, out, cn);
+    return ash__spring_run(b, level, lev, p0, sp, qoff, n, k, c, rest, out, cn);
 }
 
 /* 1 if a spring of the run (at out, see ash__spring_run) joins two level-lev masses whose ends
@@ -1343,8 +1349,8 @@ static int ash__level_springs(ash_sheet *s, const ash__buf *b, int lev)
         while (k1 < end && list[k1] == list[k1 - 1] + sp) k1++;
         for (d = 0; d < ASH__DIRS; d += 2) {
             double *out = ash__kforce(g, d >> 1) + k0;
-            if (ash__spring_run_any(b, list[k0], sp, s->off[lev][d], k1 - k0, s->k[lev], s->c[lev],
-                                    s->rest[lev][d], out, g->core_nodes) > 0)
+            if (ash__spring_run_any(b, g->level, lev, list[k0], sp, s->off[lev][d], k1 - k0,
+                                    s->k[lev], s->c[lev], s->rest[lev][d], out, g->core_nodes) > 0)
                 flat |= ash__run_has_flat_spring(g, list[k0], sp, s->off[lev][d], k1 - k0, lev, out);
         }
         k0 = k1;
