@@ -1974,6 +1974,7 @@ static void ash__spring_forces_fast(ash_sheet *s, const ash__buf *b)
 {
     ash__grid *g = &s->g;
     double *f = g->kscratch;
+    ash_real *fx = g->fx, *fy = g->fy, *fz = g->fz;
     int k;
     for (k = 0; k < g->nsprings; k++) {
         const ash__spring *sp = &g->springs[k];
@@ -1982,11 +1983,16 @@ static void ash__spring_forces_fast(ash_sheet *s, const ash__buf *b)
         else
             ash__spring_force(s, b, sp, f + 3 * k);
     }
-    for (k = 0; k < g->nsprings; k++) {
+    for (k = 0; k < g->nsprings; k++) { /* ash__spring_scatter with its common case inline */
+        const ash__spring *sp = &g->springs[k];
+        size_t a = (size_t)sp->a, q = (size_t)sp->b;
+        const double *fk = f + 3 * k;
         double r[3];
-        r[0] = -f[3 * k]; r[1] = -f[3 * k + 1]; r[2] = -f[3 * k + 2];
-        ash__spring_scatter(s, (size_t)g->springs[k].a, f + 3 * k);
-        ash__spring_scatter(s, (size_t)g->springs[k].b, r);
+        if (ash__active(g, a)) { fx[a] += fk[0]; fy[a] += fk[1]; fz[a] += fk[2]; }
+        else ash__spring_scatter(s, a, fk);
+        r[0] = -fk[0]; r[1] = -fk[1]; r[2] = -fk[2];
+        if (ash__active(g, q)) { fx[q] += r[0]; fy[q] += r[1]; fz[q] += r[2]; }
+        else ash__spring_scatter(s, q, r);
     }
 }
 
