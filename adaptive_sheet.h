@@ -2829,8 +2829,9 @@ static int ash__hash_query(const ash__grid *g, const double x[3], int *first, in
 {
     int c[3], k;
     for (k = 0; k < 3; k++) {
-        c[k] = (int)floor((x[k] - g->hash_lo[k]) / g->hash_cell);
-        if (c[k] < 0 || c[k] >= g->hash_dim[k]) return 0;
+        double ck = floor((x[k] - g->hash_lo[k]) / g->hash_cell); /* range first: x may be 1e300 */
+        if (!(ck >= 0.0 && ck < (double)g->hash_dim[k])) return 0;
+        c[k] = (int)ck;
     }
     k = (c[2] * g->hash_dim[1] + c[1]) * g->hash_dim[0] + c[0];
     *first = g->hash_start[k];
