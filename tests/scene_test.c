@@ -392,8 +392,14 @@ static void stats_csv_rows(tester *t)
     if (fgets(line, sizeof line, f)) {
         CHECK(t, strstr(line, "collision_s,dynamics_s,backup_s,refinement_s,total_s") != NULL);
         CHECK(t, strstr(line, "max_penetration_m,kinetic_energy_J") != NULL);
+        CHECK(t, strstr(line, ",solver_analyses,solver_factorizations\n") != NULL);
     }
-    while (fgets(line, sizeof line, f)) rows++;
+    while (fgets(line, sizeof line, f)) {
+        size_t n = strlen(line);
+        rows++;
+        /* an explicit scene never reaches the implicit solver, and the statistics show it */
+        CHECK_MSG(t, n >= 5 && strcmp(line + n - 5, ",0,0\n") == 0, "row %d ends '%s'", rows, n >= 5 ? line + n - 5 : line);
+    }
     fclose(f);
     CHECK(t, rows == 3);
 }

@@ -130,6 +130,7 @@ static void on_message(void *user, const char *text)
 static void print_table(const ashs_scene *sc, const ashs_run_report *rep)
 {
     const ash_phase_times *t = &rep->stats.sum;
+    int k, bodies = 0;
     printf("\nTable 1 (%s, %d steps, seconds)\n", sc->name, rep->steps_done);
     printf("  collision detection  %10.3f\n  dynamic simulation   %10.3f\n  backing up           %10.3f\n"
            "  refinement           %10.3f\n  total                %10.3f\n", t->collision, t->dynamics, t->backup, t->refinement, t->total);
@@ -139,6 +140,11 @@ static void print_table(const ashs_scene *sc, const ashs_run_report *rep)
         printf("  coarsening           %10.3f\n  coarsenings %lld, thrash cycles %lld, energy change %.3g J, largest surface move %.3g m\n",
                t->coarsening, (long long)rep->stats.coarsenings_sum, (long long)rep->stats.thrash_cycles_sum,
                rep->stats.coarsen_energy_sum, rep->stats.coarsen_move_max);
+    /* only what the scene uses is made: say what was */
+    for (k = 0; k < sc->object_count; k++) bodies += sc->objects[k].enabled != 0;
+    printf("  built: %d bodies (%lld collision tests), %d GL renderers, implicit solver: %lld analyses, "
+           "%lld factorisations\n", bodies, (long long)rep->collision_tests,
+           rep->renderers_created, (long long)rep->stats.solver_analyses, (long long)rep->stats.solver_factorizations);
     printf("  wall clock %.2f s (with output)\n", rep->elapsed);
 }
 

@@ -370,7 +370,8 @@ static ashs_result ashs__open_csv(ashs__run *R)
     R->csv = fopen(path, "w");
     if (!R->csv) return ashs__run_fail(R, ASHS_ERR_IO, "cannot write", path);
     fprintf(R->csv, "step,time_s,active_points,finest_level,springs_evaluated,substeps,refinements,backups,collision_s,dynamics_s,"
-                    "backup_s,refinement_s,total_s,contacts,collision_tests,max_penetration_m,kinetic_energy_J\n");
+                    "backup_s,refinement_s,total_s,contacts,collision_tests,max_penetration_m,kinetic_energy_J,"
+                    "coarsenings,coarsening_s,solver_analyses,solver_factorizations\n");
     ashs__say(R, "statistics: %s%s", path, "");
     return ASHS_OK;
 }
@@ -380,10 +381,11 @@ static void ashs__csv_row(ashs__run *R, int step)
     ash_stats s = ash_get_stats(R->w.sheet);
     double ke, ge, ee;
     ash_energy(R->w.sheet, &ke, &ge, &ee);
-    fprintf(R->csv, "%d,%.6f,%d,%d,%lld,%lld,%lld,%lld,%.6f,%.6f,%.6f,%.6f,%.6f,%lld,%lld,%.6g,%.6g\n", step, ash_time(R->w.sheet),
-            s.active_points, s.finest_level, (long long)s.spring_evals, (long long)s.substeps, (long long)s.refinements,
-            (long long)s.backups, s.step.collision, s.step.dynamics, s.step.backup, s.step.refinement, s.step.total,
-            (long long)s.contacts, (long long)s.collision_tests, ash_max_penetration(R->w.sheet), ke);
+    fprintf(R->csv, "%d,%.6f,%d,%d,%lld,%lld,%lld,%lld,%.6f,%.6f,%.6f,%.6f,%.6f,%lld,%lld,%.6g,%.6g,%lld,%.6f,%lld,%lld\n", step,
+            ash_time(R->w.sheet), s.active_points, s.finest_level, (long long)s.spring_evals, (long long)s.substeps,
+            (long long)s.refinements, (long long)s.backups, s.step.collision, s.step.dynamics, s.step.backup, s.step.refinement,
+            s.step.total, (long long)s.contacts, (long long)s.collision_tests, ash_max_penetration(R->w.sheet), ke,
+            (long long)s.coarsenings, s.step.coarsening, (long long)s.solver_analyses, (long long)s.solver_factorizations);
 }
 
 /* The video: ffmpeg if it is there, else a PNG sequence in NAME_video/. */
