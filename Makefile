@@ -101,14 +101,27 @@ figures: deps
 	@$(MAKE) --no-print-directory figures-run
 
 # make bench: speed against error (tools/bench/), results into bench-out/; a copy of one run's
-# results is committed in tools/bench/results/.
-BENCH_OBJ = $(BUILD)/bench_kernel_0.o $(BUILD)/bench_kernel_1.o $(BUILD)/bench_kernel_2.o $(BUILD)/bench_kernel_3.o
-$(BUILD)/bench_kernel_%.o: tools/bench/bench_kernel.c adaptive_sheet.h | $(BUILD)
+# results is committed in tools/bench/results/. The scene runner (bench_sim.c) and the
+# throughput kernels are compiled once per accumulation type (ASH_ACCUM=0..3, each its own
+# static copy of the library). make bench BENCH_ARGS="--only sweep" runs one section;
+# BENCH_DEFS=-DASH_USE_CHOLMOD BENCH_LIBS=-lcholmod adds the implicit integrator's runs.
+BENCH_DEFS ?=
+BENCH_LIBS ?=
+BENCH_ARGS ?=
+BENCH_INIH_CFLAGS := $(shell pkg-config --cflags inih 2>/dev/null)
+BENCH_INIH_LIBS := $(shell pkg-config --libs inih 2>/dev/null || echo -linih)
+BENCH_OBJ = $(BUILD)/bench_kernel_0.o $(BUILD)/bench_kernel_1.o $(BUILD)/bench_kernel_2.o $(BUILD)/bench_kernel_3.o \
+            $(BUILD)/bench_sim_0.o $(BUILD)/bench_sim_1.o $(BUILD)/bench_sim_2.o $(BUILD)/bench_sim_3.o
+BENCH_SRC = tools/bench/bench.c tools/bench/bench_common.c tools/bench/bench_scenes.c tools/bench/bench_sections.c
+BENCH_HDR = tools/bench/bench.h tools/bench/bench_run.h
+$(BUILD)/bench_kernel_%.o: tools/bench/bench_kernel.c tools/bench/bench.h adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) -DASH_ACCUM=$* -c $< -o $@
-$(BUILD)/bench: tools/bench/bench.c $(BENCH_OBJ) adaptive_sheet.h | $(BUILD)
-	$(CC) $(CFLAGS) tools/bench/bench.c $(BENCH_OBJ) -o $@ $(LDLIBS)
+$(BUILD)/bench_sim_%.o: tools/bench/bench_sim.c tools/bench/bench.h adaptive_sheet.h tools/ash_scene.h | $(BUILD)
+	$(CC) $(CFLAGS) -DASH_ACCUM=$* -DASH_USE_CCD $(BENCH_DEFS) $(BENCH_INIH_CFLAGS) -c $< -o $@
+$(BUILD)/bench: $(BENCH_SRC) $(BENCH_HDR) $(BENCH_OBJ) | $(BUILD)
+	$(CC) $(CFLAGS) $(BENCH_SRC) $(BENCH_OBJ) -o $@ $(BENCH_INIH_LIBS) -lccd $(BENCH_LIBS) $(LDLIBS)
 bench: deps $(BUILD)/bench
-	$(BUILD)/bench --out bench-out
+	$(BUILD)/bench --out bench-out $(BENCH_ARGS)
 
 # Float storage (ASH_REAL) and the header under clang, when present.
 $(BUILD)/real_float: tests/accum_check.c adaptive_sheet.h | $(BUILD)

@@ -21,8 +21,9 @@ static double bk_now(void *u)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-/* ns per spring evaluation per sub-step on a uniform 73 x 73 sheet (level 3), median of reps. */
-double NAME(bench_uniform_ns_)(int rule, int steps, int reps)
+/* ns per spring evaluation per sub-step on a uniform 73 x 73 sheet (level 3), median of reps;
+   *evals_per_substep: spring evaluations in one sub-step (each spring is felt from both ends). */
+double NAME(bench_uniform_ns_)(int rule, int steps, int reps, double *evals_per_substep)
 {
     double best[32], med;
     int r, k, i, n = reps < 32 ? reps : 32;
@@ -30,13 +31,14 @@ double NAME(bench_uniform_ns_)(int rule, int steps, int reps)
         ash_desc d = ash_desc_default();
         ash_sheet *s;
         double t0;
-        long long ev = 0;
+        long long ev = 0, sub = 0;
         d.start_level = 3; d.adaptive = 0; d.rule = (ash_rule)rule; d.clock = bk_now;
         if (ash_create(&d, &s) != ASH_OK) return -1;
         for (i = 0; i < 10; i++) ash_clamp(s, i, 9, NULL, NULL);
         t0 = bk_now(NULL);
-        for (k = 0; k < steps; k++) { ash_step(s); ev += ash_get_stats(s).spring_evals; }
+        for (k = 0; k < steps; k++) { ash_step(s); ev += ash_get_stats(s).spring_evals; sub += ash_get_stats(s).substeps; }
         best[r] = (bk_now(NULL) - t0) / (double)ev * 1e9;
+        if (evals_per_substep) *evals_per_substep = sub > 0 ? (double)ev / (double)sub : 0;
         ash_destroy(s);
     }
     for (r = 1; r < n; r++) { double v = best[r]; for (k = r; k > 0 && best[k - 1] > v; k--) best[k] = best[k - 1]; best[k] = v; }

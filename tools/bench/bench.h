@@ -1,0 +1,76 @@
+/* tools/bench: what the benchmark's translation units share.
+   bench_sim.c is compiled once per accumulation type (ASH_ACCUM = 0..3, with ASH_STATIC and
+   ASHS_STATIC), so each copy of the library is private to its file and only these plain-C
+   types cross between them. bench_kernel.c does the same for the throughput kernels. */
+#ifndef ASH_BENCH_H
+#define ASH_BENCH_H
+
+#define BENCH_MAX_SETS 24
+
+/* Positions of the sheet at a lattice of material points u = i / (nu - 1), v = j / (nv - 1),
+   after every step 0..steps: p[((step * nv + j) * nu + i) * 3 + axis]. */
+typedef struct bench_traj {
+    int level;                 /* recording: nu = (nx - 1) 2^level + 1 (and nv) when nu is 0 */
+    int nu, nv, steps;
+    double *p;
+} bench_traj;
+
+/* Distance of a run's surface from a reference at the reference's lattice points, divided by
+   the sheet's side: RMS and largest, at the last compared step and the worst over steps. */
+typedef struct bench_err {
+    int steps;                 /* steps compared (0: none) */
+    double rms_last, max_last, rms_worst, max_worst;
+} bench_err;
+
+/* One run of a scene file with overrides. */
+typedef struct bench_sim_in {
+    const char *scene_path;
+    const char *sets[BENCH_MAX_SETS]; /* "section.key=value", applied in order */
+    int nsets;
+    int implicit;              /* 1: the implicit integrator (probed first: skipped if unavailable) */
+    int sample;                /* 1: errors and the per-step measures; 0: timing only */
+    bench_traj *record;        /* not NULL: filled with this run's trajectory (lattice nu, nv set) */
+    const bench_traj *ref[2];  /* compared with, when sample (NULL: not) */
+    int free_edge;             /* 0 none, 1 the edge u = 1, 2 the edge v = 0: lowest mean height */
+    double edge_until;         /* s: the lowest mean height of the free edge only until then */
+    int stretch_n;             /* > 0: largest stretch along u on an n x n lattice, every 10 steps */
+} bench_sim_in;
+
+enum { BENCH_OK = 0, BENCH_SKIPPED = 1, BENCH_FAILED = 2 };
+
+typedef struct bench_sim_out {
+    int status;                /* BENCH_OK, BENCH_SKIPPED (not compiled in), BENCH_FAILED */
+    char message[320];
+    int steps, steps_done;
+    double sim_time;           /* s simulated */
+    double wall, cpu;          /* s spent inside ash_step (wall clock, thread CPU) */
+    double collision, dynamics, backup, refinement, total; /* Table 1 rows, stats.sum, s */
+    double side;               /* the sheet's longer side, m */
+    int active_last, active_max, finest_level, nx, ny;
+    long long substeps, spring_evals;
+    double crease_last;        /* largest crease angle left at the end, degrees */
+    bench_err err[2];
+    double edge_low;           /* lowest mean height of the free edge, m */
+    double edge_width;         /* distance between the free edge's ends at the end, m */
+    double min_z, extent_x, extent_y; /* at the end, over a 37 x 37 sample */
+    double mean_z;             /* at the end */
+    double energy_kin, energy_pot; /* at the end: kinetic; gravity + elastic, J */
+    double mass;               /* of the active masses, kg */
+    double stretch;            /* largest stretch along u (fraction), see stretch_n */
+} bench_sim_out;
+
+/* Runs one scene; accum picks the copy of the library (ASH_ACCUM value). Returns out->status. */
+int bench_sim_run(int accum, const bench_sim_in *in, bench_sim_out *out);
+int bench_sim_run_0(const bench_sim_in *in, bench_sim_out *out);
+int bench_sim_run_1(const bench_sim_in *in, bench_sim_out *out);
+int bench_sim_run_2(const bench_sim_in *in, bench_sim_out *out);
+int bench_sim_run_3(const bench_sim_in *in, bench_sim_out *out);
+
+/* Throughput kernels (bench_kernel.c): ns per spring evaluation per sub-step. */
+double bench_uniform_ns_0(int rule, int steps, int reps, double *evals_per_substep);
+double bench_uniform_ns_1(int rule, int steps, int reps, double *evals_per_substep);
+double bench_uniform_ns_2(int rule, int steps, int reps, double *evals_per_substep);
+double bench_uniform_ns_3(int rule, int steps, int reps, double *evals_per_substep);
+double bench_room_ns_1(int room, int steps, int reps);
+
+#endif

@@ -1,0 +1,77 @@
+/* tools/bench: the driver's shared state, the configuration of one scene run and the run
+   cache (bench_common.c), and the sections (bench_scenes.c, bench_sections.c). */
+#ifndef ASH_BENCH_RUN_H
+#define ASH_BENCH_RUN_H
+
+#include "tools/bench/bench.h"
+#include <stdio.h>
+
+/* A first run shorter than this (wall s) is repeated for a median. */
+#define BENCH_REPEAT_BELOW 4.0
+
+enum { BENCH_EXPLICIT = 0, BENCH_SYMPLECTIC = 1, BENCH_IMPLICIT = 2 };
+enum { BENCH_PAPER = 0, BENCH_CONSISTENT = 1 };
+
+/* What one run varies of a scene file; everything else is the file's. */
+typedef struct bench_cfg {
+    const char *scene;         /* file under examples/ */
+    int level;                 /* >= 0: uniform at this level (not adaptive); -1: adaptive */
+    int rule, integ, accum;    /* BENCH_PAPER..., BENCH_EXPLICIT..., ASH_ACCUM value */
+    double S, dS;              /* adaptive: split angle and its step, degrees */
+    int max_level;             /* adaptive: deepest level */
+    int steps;                 /* -1: the file's */
+    int n;                     /* > 0: sheet.nx = sheet.ny = n */
+    const char *extra[4];      /* further "section.key=value" overrides (NULL-terminated) */
+} bench_cfg;
+
+/* A finished configuration: the first (measured) run and the median time of its repeats. */
+typedef struct bench_rec {
+    bench_cfg cfg;
+    char key[256], label[160];
+    bench_sim_out o;
+    double wall, cpu;          /* median over runs, s */
+    int runs;
+} bench_rec;
+
+typedef struct bench {
+    FILE *csv, *runs_csv, *md;
+    int tiny, repeats, ncpu, gnuplot;
+    const char *out, *only;
+    char cpu[256], commit[96];
+    double t0;
+    bench_rec **recs;          /* the run cache: every configuration run so far */
+    int nrecs, caprecs;
+    char notes[8192];          /* "where the targets are missed", collected from the sections */
+    size_t notes_len;
+} bench;
+
+int bench_open(bench *b);
+void bench_close(bench *b);
+double bench_now(void);
+void bench_progress(bench *b, const char *fmt, ...);
+/* Appends a line to the closing section on the targets. */
+void bench_note(bench *b, const char *fmt, ...);
+
+/* The label of a configuration ("cup adaptive paper explicit long-double S25 dS15 L3"). */
+void bench_label(const bench_cfg *c, char *out, size_t cap);
+const char *bench_rule_name(int rule);
+const char *bench_integ_name(int integ);
+const char *bench_accum_name(int accum);
+
+/* Runs a configuration (or returns the cached one): compared with ref[0], ref[1] when given,
+   its trajectory recorded into record when given; measures in `in` (free edge, stretch). */
+bench_rec *bench_run(bench *b, const bench_cfg *c, const bench_sim_in *measures, const bench_traj *ref0,
+                     const bench_traj *ref1, bench_traj *record);
+
+/* A CSV line of results.csv. */
+void bench_csv(bench *b, const char *section, const char *variant, const char *cs, const char *metric, double value);
+
+/* A status cell for the report: "" when ok, else why. */
+const char *bench_status_text(const bench_rec *r, char *buf, size_t cap);
+
+void bench_throughput(bench *b);
+void bench_scenes(bench *b, int full_sweep);
+void bench_consistency(bench *b);
+void bench_peers(bench *b);
+
+#endif

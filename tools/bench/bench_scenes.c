@@ -1,0 +1,439 @@
+/* tools/bench: the paper's two scenes. Table 1 (uniform 73 x 73 against adaptive from 10 x 10,
+   the paper's figures beside ours), the error of every run against the uniform reference, the
+   sweep of speed against error with its Pareto plot, and the headline budgets. */
+#define _POSIX_C_SOURCE 200809L
+#include "tools/bench/bench_run.h"
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct scene_def {
+    const char *file, *name;
+    double paper[2][5]; /* uniform, adaptive: collision, dynamics, backing up, refinement, total (s) */
+    int paper_steps;
+} scene_def;
+
+/* Table 1 of the paper (seconds; its 73 x 73 poles total is printed as 4598 although the rows
+   sum to 4249.8). */
+static const scene_def scenes[2] = {
+    {"fig6_cup.ini", "cup", {{64319, 474, 0.0, 0.0, 64793}, {3929.2, 16.3, 0.78, 0.71, 3947.0}}, 100},
+    {"fig7_poles.ini", "poles", {{3580, 669.8, 0.0, 0.0, 4598}, {687.0, 76.3, 0.29, 1.2, 764.79}}, 170},
+};
+
+#define MAX_SCENE_RECS 64
+
+/* The runs of one scene and rule, for the sweep table, the plot and the headline. */
+typedef struct rec_list {
+    bench_rec *r[MAX_SCENE_RECS];
+    int pareto[MAX_SCENE_RECS];
+    int reference[MAX_SCENE_RECS]; /* 1: the reference itself (error 0 by definition) */
+    int n;
+} rec_list;
+
+static void add(rec_list *l, bench_rec *r, int is_reference)
+{
+    int k;
+    for (k = 0; k < l->n; k++) if (l->r[k] == r) return;
+    if (l->n == MAX_SCENE_RECS) return;
+    l->reference[l->n] = is_reference;
+    l->r[l->n++] = r;
+}
+
+static int usable(const bench_rec *r) { return r->o.status == BENCH_OK; }
+static double err_of(const bench_rec *r) { return r->o.err[0].rms_worst; }
+
+static bench_cfg base_cfg(const scene_def *sd, int rule)
+{
+    bench_cfg c;
+    memset(&c, 0, sizeof c);
+    c.scene = sd->file; c.rule = rule; c.integ = BENCH_EXPLICIT; c.accum = 0;
+    c.level = -1; c.S = 25; c.dS = 15; c.max_level = 3; c.steps = -1;
+    return c;
+}
+
+static bench_cfg uniform_cfg(const scene_def *sd, int rule, int level, int steps)
+{
+    bench_cfg c = base_cfg(sd, rule);
+    c.level = level; c.steps = steps;
+    return c;
+}
+
+static bench_cfg adaptive_cfg(const scene_def *sd, int rule, double S, double dS, int max_level, int steps)
+{
+    bench_cfg c = base_cfg(sd, rule);
+    c.S = S; c.dS = dS; c.max_level = max_level; c.steps = steps;
+    return c;
+}
+
+static void free_traj(bench_traj *t)
+{
+    free(t->p);
+    memset(t, 0, sizeof *t);
+}
+
+/* --- Table 1 ---------------------------------------------------------------------------- */
+
+static void table1_rows(bench *b, const scene_def *sd, const bench_rec *u, const bench_rec *a)
+{
+    static const char *rows[5] = {"Collision detection", "Dynamic simulation", "Backing up", "Refinement", "Total"};
+    int k;
+    fprintf(b->md, "\n**%s** (%d steps; uniform %d x %d, %d active at the end; adaptive from %d x %d: %d active at the end, "
+                   "at most %d)\n\n| row | uniform (s) | adaptive (s) | ratio | paper uniform (s) | paper adaptive (s) | paper ratio |\n"
+                   "|---|---|---|---|---|---|---|\n",
+            sd->name, u->o.steps, (u->o.nx - 1) * 8 + 1, (u->o.ny - 1) * 8 + 1, u->o.active_last, a->o.nx, a->o.ny,
+            a->o.active_last, a->o.active_max);
+    for (k = 0; k < 5; k++) {
+        double ou = k == 0 ? u->o.collision : k == 1 ? u->o.dynamics : k == 2 ? u->o.backup : k == 3 ? u->o.refinement : u->o.total;
+        double oa = k == 0 ? a->o.collision : k == 1 ? a->o.dynamics : k == 2 ? a->o.backup : k == 3 ? a->o.refinement : a->o.total;
+        char ratio[32] = "-", pratio[32] = "-";
+        if (oa > 0) snprintf(ratio, sizeof ratio, "%.2f", ou / oa);
+        if (sd->paper[1][k] > 0) snprintf(pratio, sizeof pratio, "%.1f", sd->paper[0][k] / sd->paper[1][k]);
+        fprintf(b->md, "| %s | %.3f | %.3f | %s | %g | %g | %s |\n", rows[k], ou, oa, ratio, sd->paper[0][k], sd->paper[1][k], pratio);
+        bench_csv(b, "table1", sd->name, rows[k], "uniform_s", ou);
+        bench_csv(b, "table1", sd->name, rows[k], "adaptive_s", oa);
+    }
+    fprintf(b->md, "\nError of the adaptive run against the uniform one (the reference, same rule and integrator): RMS "
+                   "%.2f %% of the side at the last step, %.2f %% at worst over the steps; largest distance %.2f %% at the last "
+                   "step, %.2f %% at worst. Largest crease angle left: %.1f deg adaptive, %.1f deg uniform.\n",
+            100 * a->o.err[0].rms_last, 100 * a->o.err[0].rms_worst, 100 * a->o.err[0].max_last, 100 * a->o.err[0].max_worst,
+            a->o.crease_last, u->o.crease_last);
+    bench_csv(b, "table1", sd->name, "adaptive", "rms_worst", a->o.err[0].rms_worst);
+    bench_csv(b, "table1", sd->name, "ratio", "total", a->o.total > 0 ? u->o.total / a->o.total : 0);
+    printf("  Table 1 %s: uniform %.2f s, adaptive %.2f s: %.2fx (paper %.1fx); adaptive error RMS %.2f %% (worst step)\n", sd->name,
+           u->o.total, a->o.total, a->o.total > 0 ? u->o.total / a->o.total : 0, sd->paper[0][4] / sd->paper[1][4],
+           100 * a->o.err[0].rms_worst);
+}
+
+/* --- the sweep ------------------------------------------------------------------------- */
+
+static void mark_pareto(rec_list *l)
+{
+    int k, j;
+    for (k = 0; k < l->n; k++) {
+        l->pareto[k] = usable(l->r[k]);
+        for (j = 0; j < l->n && l->pareto[k]; j++) {
+            const bench_rec *a = l->r[j], *c = l->r[k];
+            if (j == k || !usable(a)) continue;
+            if (a->wall <= c->wall && err_of(a) <= err_of(c) && (a->wall < c->wall || err_of(a) < err_of(c))) l->pareto[k] = 0;
+        }
+    }
+}
+
+static void sweep_table(bench *b, const scene_def *sd, int rule, rec_list *l, int fine_steps)
+{
+    int k;
+    char st[400];
+    fprintf(b->md, "\n**%s, %s rule** (reference: uniform L%d, %s rule, explicit)%s\n\n"
+                   "| configuration | wall s | runs | active at end | RMS last | max last | RMS worst | max worst | crease left (deg) |%s Pareto |\n"
+                   "|---|---|---|---|---|---|---|---|---|%s---|\n",
+            sd->name, bench_rule_name(rule), b->tiny ? 1 : 3, bench_rule_name(rule),
+            fine_steps ? "; last columns: against the uniform grid one level finer over its first steps" : "",
+            fine_steps ? " RMS worst vs finer |" : "", fine_steps ? "---|" : "");
+    for (k = 0; k < l->n; k++) {
+        const bench_rec *r = l->r[k];
+        char fine[64] = "";
+        if (fine_steps) snprintf(fine, sizeof fine, " %.3f %% (%d steps) |", 100 * r->o.err[1].rms_worst, r->o.err[1].steps);
+        if (!usable(r)) { fprintf(b->md, "| %s | %s |||||||%s|\n", r->label, bench_status_text(r, st, sizeof st), fine_steps ? "|" : ""); continue; }
+        if (l->reference[k])
+            fprintf(b->md, "| %s | %.3f | %d | %d | reference | | | | %.1f |%s %s |\n", r->label, r->wall, r->runs, r->o.active_last,
+                    r->o.crease_last, fine, l->pareto[k] ? "yes" : "");
+        else
+            fprintf(b->md, "| %s | %.3f | %d | %d | %.3f %% | %.3f %% | %.3f %% | %.3f %% | %.1f |%s %s |\n", r->label, r->wall, r->runs,
+                    r->o.active_last, 100 * r->o.err[0].rms_last, 100 * r->o.err[0].max_last, 100 * r->o.err[0].rms_worst,
+                    100 * r->o.err[0].max_worst, r->o.crease_last, fine, l->pareto[k] ? "yes" : "");
+        bench_csv(b, "sweep", sd->name, r->label, "wall_s", r->wall);
+        bench_csv(b, "sweep", sd->name, r->label, "rms_worst", r->o.err[0].rms_worst);
+        bench_csv(b, "sweep", sd->name, r->label, "max_worst", r->o.err[0].max_worst);
+    }
+}
+
+/* Errors of 0 (the reference) are drawn at this floor on the log axis (percent). */
+#define ERR_FLOOR_PCT 0.01
+
+static int write_series(bench *b, const char *file, rec_list *l, int uniform, int front_only)
+{
+    char path[1200];
+    FILE *f;
+    int k, n = 0;
+    snprintf(path, sizeof path, "%s/%s", b->out, file);
+    f = fopen(path, "w");
+    if (!f) return 0;
+    fprintf(f, "# error_pct wall_s label\n");
+    if (front_only) {
+        /* the front in order of time, as a staircase */
+        int used[MAX_SCENE_RECS] = {0};
+        for (;;) {
+            int best = -1;
+            for (k = 0; k < l->n; k++)
+                if (l->pareto[k] && !used[k] && (best < 0 || l->r[k]->wall < l->r[best]->wall)) best = k;
+            if (best < 0) break;
+            used[best] = 1;
+            fprintf(f, "%g %g \"%s\"\n", fmax(100 * err_of(l->r[best]), ERR_FLOOR_PCT), l->r[best]->wall, l->r[best]->label);
+            n++;
+        }
+    } else
+        for (k = 0; k < l->n; k++) {
+            const bench_rec *r = l->r[k];
+            if (!usable(r) || (r->cfg.level >= 0) != uniform) continue;
+            fprintf(f, "%g %g \"%s\"\n", fmax(100 * err_of(r), ERR_FLOOR_PCT), r->wall, r->label);
+            n++;
+        }
+    fclose(f);
+    return n;
+}
+
+static void plot(bench *b, const scene_def *sd, rec_list lists[2])
+{
+    static const char *style[2][3] = {{"pt 5 ps 1.3 lc rgb '#1f4e9c'", "pt 7 ps 1.3 lc rgb '#d0452a'", "lw 2 lc rgb '#d0452a'"},
+                                      {"pt 4 ps 1.3 lc rgb '#1f4e9c'", "pt 6 ps 1.3 lc rgb '#2a9d4a'", "lw 2 dt 2 lc rgb '#2a9d4a'"}};
+    char path[1200], file[3][96], cmd[1400];
+    FILE *gp;
+    int rule, s, first = 1;
+    snprintf(path, sizeof path, "%s/sweep_%s.gp", b->out, sd->name);
+    gp = fopen(path, "w");
+    if (!gp) return;
+    fprintf(gp, "set terminal pngcairo size 960,640 font ',10'\nset output 'sweep_%s.png'\nset logscale xy\nset grid\n"
+                "set title \"%s: wall time in ash_step against error (RMS distance / side, worst step); "
+                "the reference (error 0) drawn at %g %%\"\n"
+                "set xlabel 'error (%% of the sheet side)'\nset ylabel 'wall s (median)'\nset key outside right top\n"
+                "set arrow 1 from 1, graph 0 to 1, graph 1 nohead dt 3 lc rgb '#777777'\n"
+                "set arrow 2 from 2, graph 0 to 2, graph 1 nohead dt 3 lc rgb '#777777'\nplot ",
+            sd->name, sd->name, ERR_FLOOR_PCT);
+    for (rule = 0; rule < 2; rule++) {
+        static const char *what[3] = {"uniform", "adaptive", "Pareto front"};
+        int n[3];
+        snprintf(file[0], sizeof file[0], "sweep_%s_%s_uniform.dat", sd->name, bench_rule_name(rule));
+        snprintf(file[1], sizeof file[1], "sweep_%s_%s_adaptive.dat", sd->name, bench_rule_name(rule));
+        snprintf(file[2], sizeof file[2], "sweep_%s_%s_pareto.dat", sd->name, bench_rule_name(rule));
+        n[0] = write_series(b, file[0], &lists[rule], 1, 0);
+        n[1] = write_series(b, file[1], &lists[rule], 0, 0);
+        n[2] = write_series(b, file[2], &lists[rule], 0, 1);
+        for (s = 0; s < 3; s++) {
+            if (!n[s]) continue;
+            fprintf(gp, "%s'%s' u 1:2 w %s %s t '%s, %s rule'", first ? "" : ", \\\n     ", file[s], s == 2 ? "steps" : "p",
+                    style[rule][s], what[s], bench_rule_name(rule));
+            first = 0;
+        }
+    }
+    fprintf(gp, "\n");
+    fclose(gp);
+    if (first || !b->gnuplot) {
+        fprintf(b->md, "\n(no plot: %s)\n", first ? "no finished runs" : "gnuplot is not installed");
+        return;
+    }
+    snprintf(cmd, sizeof cmd, "cd '%s' && gnuplot sweep_%s.gp 2>gnuplot_%s.log", b->out, sd->name, sd->name);
+    if (system(cmd) == 0) {
+        fprintf(b->md, "\n![%s: time against error](sweep_%s.png)\n\nPoints: every finished run (squares uniform, circles "
+                       "adaptive; filled: paper rule, open: consistent rule); lines: the Pareto front of each rule (no run "
+                       "both faster and more accurate). Data: sweep_%s_*.dat, script sweep_%s.gp.\n",
+                sd->name, sd->name, sd->name, sd->name);
+        bench_progress(b, "plot %s/sweep_%s.png", b->out, sd->name);
+    } else fprintf(b->md, "\n(gnuplot failed: see gnuplot_%s.log)\n", sd->name);
+}
+
+static const bench_rec *fastest(const rec_list *l, int uniform, double budget)
+{
+    const bench_rec *best = NULL;
+    int k;
+    for (k = 0; k < l->n; k++) {
+        const bench_rec *r = l->r[k];
+        if (!usable(r) || (r->cfg.level >= 0) != uniform || err_of(r) > budget) continue;
+        if (!best || r->wall < best->wall) best = r;
+    }
+    return best;
+}
+
+static void headline(bench *b, const scene_def *sd, rec_list lists[2])
+{
+    static const double budgets[2] = {0.01, 0.02};
+    int rule, k;
+    for (rule = 0; rule < 2; rule++)
+        for (k = 0; k < 2; k++) {
+            const bench_rec *a = fastest(&lists[rule], 0, budgets[k]), *u = fastest(&lists[rule], 1, budgets[k]);
+            char line[600];
+            if (a && u)
+                snprintf(line, sizeof line, "| %s | %s | %.0f %% | %s: %.3f s | %s: %.3f s | %.2fx |", sd->name, bench_rule_name(rule),
+                         100 * budgets[k], a->label, a->wall, u->label, u->wall, u->wall / a->wall);
+            else
+                snprintf(line, sizeof line, "| %s | %s | %.0f %% | %s | %s | - |", sd->name, bench_rule_name(rule), 100 * budgets[k],
+                         a ? a->label : "none meets it", u ? u->label : "none meets it");
+            fprintf(b->md, "%s\n", line);
+            printf("  headline %s\n", line);
+            if (k == 0 && (!a || !u || u->wall / a->wall < 5))
+                bench_note(b, "- **1 %% budget, %s, %s rule**: %s. The adaptive runs refine most of the sheet (see the sweep "
+                              "table's active points), and below level 3 the uniform grids' errors are what the plot shows.",
+                           sd->name, bench_rule_name(rule), !a ? "no adaptive run meets it" : !u ? "no uniform grid meets it" : "adaptive under 5x the best uniform grid");
+            if (a && u) {
+                char cs[32];
+                snprintf(cs, sizeof cs, "%s_budget_%.0fpct", bench_rule_name(rule), 100 * budgets[k]);
+                bench_csv(b, "headline", sd->name, cs, "speedup", u->wall / a->wall);
+            }
+        }
+}
+
+/* --- one scene: Table 1, then (full_sweep) the sweep of both rules ----------------------- */
+
+typedef struct scene_runs {
+    rec_list lists[2];
+    bench_rec *t1u, *t1a, *fine[2];
+    int fine_steps;
+} scene_runs;
+
+static void sweep_rule(bench *b, const scene_def *sd, int rule, scene_runs *sr, bench_traj *ref, int top, int steps)
+{
+    rec_list *l = &sr->lists[rule];
+    bench_traj fine;
+    bench_rec *r;
+    int L, k;
+    static const double vary[4][2] = {{10, 15}, {45, 15}, {25, 5}, {25, 30}};
+    memset(&fine, 0, sizeof fine);
+    if (rule == BENCH_CONSISTENT) {
+        /* the finer reference: one level deeper, over the first steps only (its cost grows 8x) */
+        bench_cfg c = uniform_cfg(sd, rule, top + 1, b->tiny ? 2 : 20);
+        fine.level = top;
+        r = bench_run(b, &c, NULL, NULL, NULL, &fine);
+        sr->fine_steps = fine.steps;
+        sr->fine[rule] = r; /* not in the sweep: it covers the first steps only */
+    }
+    if (!ref->p) {
+        bench_cfg c = uniform_cfg(sd, rule, top, steps);
+        ref->level = top;
+        add(l, bench_run(b, &c, NULL, NULL, fine.p ? &fine : NULL, ref), 1);
+    } else add(l, sr->t1u, 1);
+    for (L = 0; L < top; L++) {
+        bench_cfg c = uniform_cfg(sd, rule, L, steps);
+        add(l, bench_run(b, &c, NULL, ref, fine.p ? &fine : NULL, NULL), 0);
+    }
+    {
+        bench_cfg c = adaptive_cfg(sd, rule, 25, 15, top, steps);
+        add(l, bench_run(b, &c, NULL, ref, fine.p ? &fine : NULL, NULL), 0);
+        c.integ = BENCH_SYMPLECTIC;
+        add(l, bench_run(b, &c, NULL, ref, fine.p ? &fine : NULL, NULL), 0);
+        c.integ = BENCH_IMPLICIT;
+        add(l, bench_run(b, &c, NULL, ref, fine.p ? &fine : NULL, NULL), 0);
+    }
+    {
+        bench_cfg c = uniform_cfg(sd, rule, top, steps);
+        c.integ = BENCH_SYMPLECTIC;
+        add(l, bench_run(b, &c, NULL, ref, fine.p ? &fine : NULL, NULL), 0);
+        c.integ = BENCH_IMPLICIT;
+        add(l, bench_run(b, &c, NULL, ref, fine.p ? &fine : NULL, NULL), 0);
+    }
+    if (rule == BENCH_PAPER) {
+        /* S, dS and the deepest level, one at a time around the paper's 25 / 15 / 3 */
+        for (k = 0; k < (b->tiny ? 1 : 4); k++) {
+            bench_cfg c = adaptive_cfg(sd, rule, vary[k][0], vary[k][1], top, steps);
+            add(l, bench_run(b, &c, NULL, ref, NULL, NULL), 0);
+        }
+        if (top > 1) {
+            bench_cfg c = adaptive_cfg(sd, rule, 25, 15, top - 1, steps);
+            add(l, bench_run(b, &c, NULL, ref, NULL, NULL), 0);
+        }
+        for (k = 1; k < 4; k++) {
+            bench_cfg c = adaptive_cfg(sd, rule, 25, 15, top, steps);
+            c.accum = k;
+            add(l, bench_run(b, &c, NULL, ref, NULL, NULL), 0);
+        }
+        {
+            bench_cfg c = uniform_cfg(sd, rule, top, steps);
+            c.accum = 1;
+            add(l, bench_run(b, &c, NULL, ref, NULL, NULL), 0);
+        }
+    } else if (!b->tiny) {
+        bench_cfg c = adaptive_cfg(sd, rule, 45, 15, top, steps);
+        add(l, bench_run(b, &c, NULL, ref, fine.p ? &fine : NULL, NULL), 0);
+    }
+    free_traj(&fine);
+}
+
+static void one_scene(bench *b, const scene_def *sd, int full_sweep, scene_runs *sr)
+{
+    bench_traj t1ref, ref;
+    int t1_steps = b->tiny ? 2 : -1, top = b->tiny ? 1 : 3, steps = b->tiny ? 3 : -1, rule;
+    memset(&t1ref, 0, sizeof t1ref);
+    memset(&ref, 0, sizeof ref);
+    memset(sr, 0, sizeof *sr);
+    bench_progress(b, "scene %s: Table 1 (uniform L3 against adaptive, paper rule, explicit)", sd->name);
+    {
+        bench_cfg cu = uniform_cfg(sd, BENCH_PAPER, 3, t1_steps), ca = adaptive_cfg(sd, BENCH_PAPER, 25, 15, 3, t1_steps);
+        t1ref.level = 3;
+        sr->t1u = bench_run(b, &cu, NULL, NULL, NULL, &t1ref);
+        sr->t1a = bench_run(b, &ca, NULL, &t1ref, NULL, NULL);
+    }
+    if (full_sweep)
+        for (rule = 0; rule < 2; rule++) {
+            bench_progress(b, "scene %s: sweep, %s rule", sd->name, bench_rule_name(rule));
+            if (rule == BENCH_PAPER && !b->tiny) { ref = t1ref; memset(&t1ref, 0, sizeof t1ref); } /* the same run */
+            sweep_rule(b, sd, rule, sr, &ref, top, steps);
+            free_traj(&ref);
+        }
+    free_traj(&t1ref);
+}
+
+void bench_scenes(bench *b, int full_sweep)
+{
+    scene_runs sr[2];
+    int s, rule;
+    for (s = 0; s < 2; s++) one_scene(b, &scenes[s], full_sweep, &sr[s]);
+    fprintf(b->md, "## Table 1, reproduced\n\nThe paper's two scenes from examples/fig6_cup.ini and examples/fig7_poles.ini, "
+                   "as the files say (paper rule, explicit Euler, S = 25, dS = 15, up to level 3), against the same file with "
+                   "`adaptivity.adaptive=false adaptivity.start_level=3` (uniform 73 x 73 from the start). Seconds are the "
+                   "library's own phase clocks (ash_stats.sum), one run each%s. The paper's figures (1990s hardware) are beside "
+                   "ours; compare the ratios.\n", b->tiny ? "; **tiny run: 2 steps only**" : "");
+    for (s = 0; s < 2; s++) table1_rows(b, &scenes[s], sr[s].t1u, sr[s].t1a);
+    fprintf(b->md, "\nTarget: ratios at least the paper's (16x cup, 6x poles). ");
+    for (s = 0; s < 2; s++) {
+        double ours = sr[s].t1a->o.total > 0 ? sr[s].t1u->o.total / sr[s].t1a->o.total : 0;
+        double paper = scenes[s].paper[0][4] / scenes[s].paper[1][4];
+        fprintf(b->md, "%s: %.2fx against %.1fx, %s%s. ", scenes[s].name, ours, paper,
+                ours >= paper ? "met" : "missed by a factor ", ours >= paper ? "" : "");
+        if (ours < paper && ours > 0) fprintf(b->md, "(%.1f)", paper / ours);
+        if (ours < paper) {
+            const bench_rec *u = sr[s].t1u, *a = sr[s].t1a;
+            bench_note(b, "- **Table 1, %s**: uniform / adaptive %.2fx against the paper's %.1fx (%.1fx short). The adaptive run "
+                          "ends with %d of the uniform grid's %d points active (%.0f %%, at most %d): at S = 25, dS = 15 the "
+                          "falling, draping cloth creases nearly everywhere, so little is left unrefined. Collision detection is "
+                          "%.0f %% of the uniform total here against %.0f %% in the paper, whose collision cost per polygon was "
+                          "far higher (73 x 73: %g s for %d steps) and fell with the polygon count.",
+                       scenes[s].name, ours, paper, ours > 0 ? paper / ours : 0, a->o.active_last, u->o.active_last,
+                       u->o.active_last > 0 ? 100.0 * a->o.active_last / u->o.active_last : 0, a->o.active_max,
+                       u->o.total > 0 ? 100 * u->o.collision / u->o.total : 0, 100 * scenes[s].paper[0][0] / scenes[s].paper[0][4],
+                       scenes[s].paper[0][0], scenes[s].paper_steps);
+        }
+    }
+    fprintf(b->md, "Why: see *Where the targets are missed* at the end.\n\n");
+    if (!full_sweep) return;
+    fprintf(b->md, "## Error: definition\n\nFor a scene and a refinement rule the **reference** is the same scene file run on "
+                   "the uniform grid at the maximum level (level 3: 73 x 73; `adaptivity.adaptive=false`, start_level = "
+                   "max_level = 3) with the same rule and the file's integrator (explicit Euler). For the consistent rule it is "
+                   "also run one level finer (level 4, 145 x 145) over its first %d steps (the full run would take longer than "
+                   "the whole benchmark; each level costs about 8x). The reference's positions are recorded after every step at "
+                   "its material points, the 73 x 73 lattice u = i / 72, v = j / 72. Any other run is sampled at the same "
+                   "material points after the same step with `ash_sample` (bilinear on the leaf cell: points that are not "
+                   "active are interpolated from the adaptive mesh). Per step: **RMS** and **max** of the distances over the "
+                   "lattice, divided by the sheet's side (0.6 m); reported at the last step and as the worst over all steps. "
+                   "**Crease left**: `ash_max_crease_angle` after the last step, the largest opposite-spring angle at any "
+                   "active mass, which the split condition (S + l dS at level l) is meant to bound. The budgets below use "
+                   "the RMS, worst over steps.\n\n", sr[0].fine_steps);
+    fprintf(b->md, "## Speed against error\n\nPer scene and rule: uniform grids at levels 0 to 3 (10, 19, 37, 73), adaptive "
+                   "runs from 10 x 10 at the paper's S = 25, dS = 15, max level 3 and, one at a time, S = 10 and 45, dS = 5 and "
+                   "30, max level 2 (paper rule; the consistent rule, about 3x the cost, gets S = 45 only); explicit, "
+                   "symplectic and implicit Euler (implicit is skipped when `ash_create` returns ASH_ERR_UNAVAILABLE, i.e. "
+                   "without -DASH_USE_CHOLMOD); accumulation types long double (the library's default), double, float and "
+                   "compensated double on the adaptive default and double on uniform 73. Symplectic and implicit runs are "
+                   "compared with the explicit reference: their error includes the integrator's difference. Wall time: inside "
+                   "`ash_step`, median of the runs counted in *runs*.\n");
+    for (s = 0; s < 2; s++) {
+        for (rule = 0; rule < 2; rule++) {
+            mark_pareto(&sr[s].lists[rule]);
+            sweep_table(b, &scenes[s], rule, &sr[s].lists[rule], rule == BENCH_CONSISTENT ? sr[s].fine_steps : 0);
+        }
+        plot(b, &scenes[s], sr[s].lists);
+    }
+    fprintf(b->md, "\n### Headline: the fastest run within an error budget\n\nBudget on the RMS distance (worst step) in %% of "
+                   "the side; the reference itself (error 0) counts as a uniform grid meeting every budget. Target: adaptive at "
+                   "least 5x faster than the best uniform grid at 1 %%.\n\n| scene | rule | budget | fastest adaptive | fastest "
+                   "uniform | uniform / adaptive |\n|---|---|---|---|---|---|\n");
+    for (s = 0; s < 2; s++) headline(b, &scenes[s], sr[s].lists);
+    fprintf(b->md, "\n");
+}
