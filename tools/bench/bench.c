@@ -16,10 +16,11 @@
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: bench [--out DIR] [--tiny] [--only throughput|table1|sweep|consistency|peers] [--repeats N]\n"
+    fprintf(f, "usage: bench [--out DIR] [--tiny] [--only throughput|table1|sweep|consistency|peers] [--repeats N] [--wall]\n"
                "  --tiny     a seconds-long run over every section (make test)\n"
                "  --only     one section (table1 is part of sweep)\n"
-               "  --repeats  timing runs per configuration whose first run is short (default 3)\n");
+               "  --repeats  timing runs per configuration whose first run is short (default 3)\n"
+               "  --wall     rank and plot by wall-clock time instead of thread CPU time\n");
 }
 
 static int wants(const bench *b, const char *section) { return !b->only || !strcmp(b->only, section); }
@@ -32,11 +33,44 @@ static void header(bench *b)
     if (b->only) fprintf(b->md, ", section %s only", b->only);
     fprintf(b->md, "; produced by `build/bench%s%s%s` (`make bench`).\n\n", b->tiny ? " --tiny" : "", b->only ? " --only " : "",
             b->only ? b->only : "");
-    fprintf(b->md, "Timings are wall-clock seconds inside `ash_step` only (sampling for the error happens between steps), on a "
-                   "shared, loaded machine: compare them as ratios within this one run, never across runs. Thread CPU seconds are "
-                   "in runs.csv beside every wall time. A configuration whose first run took under %.0f s is run %d times and the "
-                   "median is reported; longer runs are timed once (the whole full run is sized to finish in about 25 minutes on 2 "
-                   "shared cores).\n\n", BENCH_REPEAT_BELOW, b->repeats);
+    fprintf(b->md, "Timings are seconds inside `ash_step` only (sampling for the error happens between steps). %s "
+                   "Compare them as ratios within this one run, never across runs; runs.csv has wall and CPU seconds of every "
+                   "run. A configuration whose first run took under %.0f s of wall time is run %d times and the median is "
+                   "reported; longer runs are timed once. The full run is sized (sweep, repeats, step counts: each section "
+                   "says) to finish in about 25 minutes on 2 shared cores.\n\n",
+            b->use_wall ? "Ranked by wall-clock time (--wall)." :
+            "Ranked by the thread's CPU time, not wall-clock time: this machine's 2 cores are shared with other jobs "
+            "(the load averages and the spread of wall/CPU ratios of this run are at the end), so wall time measures the "
+            "queue as much as the code; the tables give both, and `--wall` ranks by wall time. Table 1's phase clocks "
+            "read CPU time too.",
+            BENCH_REPEAT_BELOW, b->repeats);
+}
+
+static void load_average(char *out, size_t n)
+{
+    FILE *f = fopen("/proc/loadavg", "r");
+    double a = 0, c = 0, d = 0;
+    snprintf(out, n, "unknown");
+    if (f && fscanf(f, "%lf %lf %lf", &a, &c, &d) == 3) snprintf(out, n, "%.2f %.2f %.2f", a, c, d);
+    if (f) fclose(f);
+}
+
+/* How loaded the machine was: why CPU time ranks the runs. */
+static void machine_load(bench *b)
+{
+    double lo = 1e300, hi = 0;
+    char now[64];
+    int k;
+    for (k = 0; k < b->nrecs; k++) {
+        const bench_rec *r = b->recs[k];
+        if (r->o.status != BENCH_OK || r->cpu < 0.5) continue;
+        if (r->wall / r->cpu < lo) lo = r->wall / r->cpu;
+        if (r->wall / r->cpu > hi) hi = r->wall / r->cpu;
+    }
+    load_average(now, sizeof now);
+    fprintf(b->md, "## The machine during this run\n\nLoad average (1, 5, 15 min) at the start %s, at the end %s. ", b->load_start, now);
+    if (hi > 0) fprintf(b->md, "Wall / CPU time of the runs longer than 0.5 s CPU: %.2f to %.2f. ", lo, hi);
+    fprintf(b->md, "Whole run: %.0f s wall.\n", bench_now() - b->t0);
 }
 
 int main(int argc, char **argv)
@@ -52,6 +86,7 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--out") && i + 1 < argc) b.out = argv[++i];
         else if (!strcmp(argv[i], "--only") && i + 1 < argc) b.only = argv[++i];
         else if (!strcmp(argv[i], "--repeats") && i + 1 < argc) b.repeats = atoi(argv[++i]);
+        else if (!strcmp(argv[i], "--wall")) b.use_wall = 1;
         else if (!strcmp(argv[i], "--help")) { usage(stdout); return 0; }
         else { usage(stderr); return 2; }
     }
@@ -66,9 +101,13 @@ int main(int argc, char **argv)
     if (wants(&b, "consistency")) bench_consistency(&b);
     if (wants(&b, "peers")) bench_peers(&b);
     fprintf(b.md, "## Where the targets are missed\n\n%s\n", b.notes_len ? b.notes : "Every target measured in this run was met.\n");
+    machine_load(&b);
     bench_progress(&b, "done");
     bench_close(&b);
     snprintf(path, sizeof path, "%s/report.md", b.out);
     printf("wrote %s/results.csv, %s/runs.csv, %s and the plots\n", b.out, b.out, path);
-    return 0;
+    if (b.failed_runs || b.plots_missing)
+        printf("bench: %d runs failed, %d plots missing%s\n", b.failed_runs, b.plots_missing,
+               b.tiny ? " (an error in the tiny run)" : " (reported in report.md)");
+    return b.tiny && (b.failed_runs || b.plots_missing) ? 1 : 0;
 }

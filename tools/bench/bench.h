@@ -27,8 +27,11 @@ typedef struct bench_sim_in {
     const char *scene_path;
     const char *sets[BENCH_MAX_SETS]; /* "section.key=value", applied in order */
     int nsets;
+    const char *drop_section;  /* not NULL: the file is read without its [drop_section] sections
+                                  (a disabled [refine] is still checked against max_level) */
     int implicit;              /* 1: the implicit integrator (probed first: skipped if unavailable) */
     int sample;                /* 1: errors and the per-step measures; 0: timing only */
+    int cpu_clock;             /* 1: the library's phase clocks (Table 1) read thread CPU time */
     bench_traj *record;        /* not NULL: filled with this run's trajectory (lattice nu, nv set) */
     const bench_traj *ref[2];  /* compared with, when sample (NULL: not) */
     int free_edge;             /* 0 none, 1 the edge u = 1, 2 the edge v = 0: lowest mean height */

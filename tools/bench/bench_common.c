@@ -82,6 +82,13 @@ int bench_open(bench *b)
     b->t0 = bench_now();
     cpu_name(b->cpu, sizeof b->cpu, &b->ncpu);
     git_commit(b->commit, sizeof b->commit);
+    {
+        FILE *f = fopen("/proc/loadavg", "r");
+        double x = 0, y = 0, z = 0;
+        snprintf(b->load_start, sizeof b->load_start, "unknown");
+        if (f && fscanf(f, "%lf %lf %lf", &x, &y, &z) == 3) snprintf(b->load_start, sizeof b->load_start, "%.2f %.2f %.2f", x, y, z);
+        if (f) fclose(f);
+    }
     b->gnuplot = system("command -v gnuplot >/dev/null 2>&1") == 0;
     fprintf(b->csv, "section,variant,case,metric,value\n");
     fprintf(b->runs_csv, "label,scene,kind,level,rule,integrator,accumulation,S,dS,max_level,steps,status,runs,wall_s,cpu_s,"
@@ -134,6 +141,7 @@ static void cache_key(const bench_cfg *c, const bench_sim_in *m, char *out, size
     int k, n;
     bench_label(c, label, sizeof label);
     n = snprintf(out, cap, "%s steps %d edge %d stretch %d", label, c->steps, m ? m->free_edge : 0, m ? m->stretch_n : 0);
+    if (c->drop && n > 0 && (size_t)n < cap) n += snprintf(out + n, cap - (size_t)n, " without [%s]", c->drop);
     for (k = 0; k < 4 && c->extra[k] && n > 0 && (size_t)n < cap; k++) n += snprintf(out + n, cap - (size_t)n, " %s", c->extra[k]);
 }
 
@@ -153,6 +161,7 @@ static void make_sets(const bench_cfg *c, bench_sim_in *in, char buf[][64])
     int n = 0, k;
 #define SET(...) (snprintf(buf[n], 64, __VA_ARGS__), in->sets[n] = buf[n], n++)
     SET("run.outputs=none");
+    for (k = 0; k < 4 && c->extra[k]; k++) SET("%s", c->extra[k]); /* first: they may disable what a level refuses */
     SET("adaptivity.rule=%s", bench_rule_name(c->rule));
     if (c->integ != BENCH_IMPLICIT) SET("solver.integrator=%s", bench_integ_name(c->integ));
     if (c->n > 0) { SET("sheet.nx=%d", c->n); SET("sheet.ny=%d", c->n); }
@@ -169,10 +178,10 @@ static void make_sets(const bench_cfg *c, bench_sim_in *in, char buf[][64])
         SET("adaptivity.split_angle_step=%g", c->dS);
     }
     if (c->steps >= 0) SET("run.steps=%d", c->steps);
-    for (k = 0; k < 4 && c->extra[k]; k++) SET("%s", c->extra[k]);
 #undef SET
     in->nsets = n;
     in->implicit = c->integ == BENCH_IMPLICIT;
+    in->drop_section = c->drop;
 }
 
 static void sort(double *v, int n)
@@ -272,6 +281,7 @@ bench_rec *bench_run(bench *b, const bench_cfg *c, const bench_sim_in *measures,
     in.scene_path = path;
     make_sets(c, &in, sets);
     in.sample = 1;
+    in.cpu_clock = !b->use_wall;
     in.ref[0] = ref0;
     in.ref[1] = ref1;
     in.record = record;
@@ -281,11 +291,13 @@ bench_rec *bench_run(bench *b, const bench_cfg *c, const bench_sim_in *measures,
     r->wall = r->o.wall;
     r->cpu = r->o.cpu;
     if (r->o.status == BENCH_OK && r->o.wall < BENCH_REPEAT_BELOW && b->repeats > 1) repeat_timing(b, r, &in);
+    r->t = b->use_wall ? r->wall : r->cpu;
     if (r->o.status == BENCH_OK)
         printf("             %.3f s wall (%.3f s CPU, median of %d), %d active at the end, error RMS %.3g %% max %.3g %% (worst "
                "over steps)\n", r->wall, r->cpu, r->runs, r->o.active_last, 100 * r->o.err[0].rms_worst,
                100 * r->o.err[0].max_worst);
     else printf("             %s: %s\n", r->o.status == BENCH_SKIPPED ? "skipped" : "FAILED", r->o.message);
+    if (r->o.status == BENCH_FAILED) b->failed_runs++;
     fflush(stdout);
     runs_row(b, r);
     return cache_add(b, r);

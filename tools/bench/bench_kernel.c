@@ -17,7 +17,7 @@ static double bk_now(void *u)
 {
     struct timespec t;
     (void)u;
-    clock_gettime(CLOCK_MONOTONIC, &t);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t); /* CPU time: the machine is shared */
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 

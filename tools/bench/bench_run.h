@@ -22,6 +22,7 @@ typedef struct bench_cfg {
     int steps;                 /* -1: the file's */
     int n;                     /* > 0: sheet.nx = sheet.ny = n */
     const char *extra[4];      /* further "section.key=value" overrides (NULL-terminated) */
+    const char *drop;          /* a section left out of the file ("refine"), or NULL */
 } bench_cfg;
 
 /* A finished configuration: the first (measured) run and the median time of its repeats. */
@@ -30,17 +31,20 @@ typedef struct bench_rec {
     char key[256], label[160];
     bench_sim_out o;
     double wall, cpu;          /* median over runs, s */
+    double t;                  /* the time that ranks it: cpu, or wall with --wall */
     int runs;
 } bench_rec;
 
 typedef struct bench {
     FILE *csv, *runs_csv, *md;
     int tiny, repeats, ncpu, gnuplot;
+    int use_wall;              /* rank by wall time (--wall) instead of thread CPU time */
     const char *out, *only;
-    char cpu[256], commit[96];
+    char cpu[256], commit[96], load_start[64];
     double t0;
     bench_rec **recs;          /* the run cache: every configuration run so far */
     int nrecs, caprecs;
+    int failed_runs, plots_missing; /* --tiny exits 1 on either: make test catches a broken section */
     char notes[8192];          /* "where the targets are missed", collected from the sections */
     size_t notes_len;
 } bench;

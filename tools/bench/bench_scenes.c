@@ -114,7 +114,7 @@ static void mark_pareto(rec_list *l)
         for (j = 0; j < l->n && l->pareto[k]; j++) {
             const bench_rec *a = l->r[j], *c = l->r[k];
             if (j == k || !usable(a)) continue;
-            if (a->wall <= c->wall && err_of(a) <= err_of(c) && (a->wall < c->wall || err_of(a) < err_of(c))) l->pareto[k] = 0;
+            if (a->t <= c->t && err_of(a) <= err_of(c) && (a->t < c->t || err_of(a) < err_of(c))) l->pareto[k] = 0;
         }
     }
 }
@@ -124,24 +124,27 @@ static void sweep_table(bench *b, const scene_def *sd, int rule, rec_list *l, in
     int k;
     char st[400];
     fprintf(b->md, "\n**%s, %s rule** (reference: uniform L%d, %s rule, explicit)%s\n\n"
-                   "| configuration | wall s | runs | active at end | RMS last | max last | RMS worst | max worst | crease left (deg) |%s Pareto |\n"
-                   "|---|---|---|---|---|---|---|---|---|%s---|\n",
+                   "| configuration | %s s | %s s | runs | active at end | RMS last | max last | RMS worst | max worst | crease left (deg) |%s Pareto |\n"
+                   "|---|---|---|---|---|---|---|---|---|---|%s---|\n",
             sd->name, bench_rule_name(rule), b->tiny ? 1 : 3, bench_rule_name(rule),
             fine_steps ? "; last columns: against the uniform grid one level finer over its first steps" : "",
-            fine_steps ? " RMS worst vs finer |" : "", fine_steps ? "---|" : "");
+            b->use_wall ? "wall" : "CPU", b->use_wall ? "CPU" : "wall", fine_steps ? " RMS worst vs finer |" : "",
+            fine_steps ? "---|" : "");
     for (k = 0; k < l->n; k++) {
         const bench_rec *r = l->r[k];
         char fine[64] = "";
         if (fine_steps) snprintf(fine, sizeof fine, " %.3f %% (%d steps) |", 100 * r->o.err[1].rms_worst, r->o.err[1].steps);
-        if (!usable(r)) { fprintf(b->md, "| %s | %s |||||||%s|\n", r->label, bench_status_text(r, st, sizeof st), fine_steps ? "|" : ""); continue; }
+        if (!usable(r)) { fprintf(b->md, "| %s | %s ||||||||%s|\n", r->label, bench_status_text(r, st, sizeof st), fine_steps ? "|" : ""); continue; }
         if (l->reference[k])
-            fprintf(b->md, "| %s | %.3f | %d | %d | reference | | | | %.1f |%s %s |\n", r->label, r->wall, r->runs, r->o.active_last,
+            fprintf(b->md, "| %s | %.3f | %.3f | %d | %d | reference | | | | %.1f |%s %s |\n", r->label, r->t, r->t == r->cpu ? r->wall : r->cpu, r->runs, r->o.active_last,
                     r->o.crease_last, fine, l->pareto[k] ? "yes" : "");
         else
-            fprintf(b->md, "| %s | %.3f | %d | %d | %.3f %% | %.3f %% | %.3f %% | %.3f %% | %.1f |%s %s |\n", r->label, r->wall, r->runs,
+            fprintf(b->md, "| %s | %.3f | %.3f | %d | %d | %.3f %% | %.3f %% | %.3f %% | %.3f %% | %.1f |%s %s |\n", r->label, r->t,
+                    r->t == r->cpu ? r->wall : r->cpu, r->runs,
                     r->o.active_last, 100 * r->o.err[0].rms_last, 100 * r->o.err[0].max_last, 100 * r->o.err[0].rms_worst,
                     100 * r->o.err[0].max_worst, r->o.crease_last, fine, l->pareto[k] ? "yes" : "");
         bench_csv(b, "sweep", sd->name, r->label, "wall_s", r->wall);
+        bench_csv(b, "sweep", sd->name, r->label, "cpu_s", r->cpu);
         bench_csv(b, "sweep", sd->name, r->label, "rms_worst", r->o.err[0].rms_worst);
         bench_csv(b, "sweep", sd->name, r->label, "max_worst", r->o.err[0].max_worst);
     }
@@ -158,24 +161,24 @@ static int write_series(bench *b, const char *file, rec_list *l, int uniform, in
     snprintf(path, sizeof path, "%s/%s", b->out, file);
     f = fopen(path, "w");
     if (!f) return 0;
-    fprintf(f, "# error_pct wall_s label\n");
+    fprintf(f, "# error_pct %s_s label\n", b->use_wall ? "wall" : "cpu");
     if (front_only) {
         /* the front in order of time, as a staircase */
         int used[MAX_SCENE_RECS] = {0};
         for (;;) {
             int best = -1;
             for (k = 0; k < l->n; k++)
-                if (l->pareto[k] && !used[k] && (best < 0 || l->r[k]->wall < l->r[best]->wall)) best = k;
+                if (l->pareto[k] && !used[k] && (best < 0 || l->r[k]->t < l->r[best]->t)) best = k;
             if (best < 0) break;
             used[best] = 1;
-            fprintf(f, "%g %g \"%s\"\n", fmax(100 * err_of(l->r[best]), ERR_FLOOR_PCT), l->r[best]->wall, l->r[best]->label);
+            fprintf(f, "%g %g \"%s\"\n", fmax(100 * err_of(l->r[best]), ERR_FLOOR_PCT), l->r[best]->t, l->r[best]->label);
             n++;
         }
     } else
         for (k = 0; k < l->n; k++) {
             const bench_rec *r = l->r[k];
             if (!usable(r) || (r->cfg.level >= 0) != uniform) continue;
-            fprintf(f, "%g %g \"%s\"\n", fmax(100 * err_of(r), ERR_FLOOR_PCT), r->wall, r->label);
+            fprintf(f, "%g %g \"%s\"\n", fmax(100 * err_of(r), ERR_FLOOR_PCT), r->t, r->label);
             n++;
         }
     fclose(f);
@@ -188,17 +191,23 @@ static void plot(bench *b, const scene_def *sd, rec_list lists[2])
                                       {"pt 4 ps 1.3 lc rgb '#1f4e9c'", "pt 6 ps 1.3 lc rgb '#2a9d4a'", "lw 2 dt 2 lc rgb '#2a9d4a'"}};
     char path[1200], file[3][96], cmd[1400];
     FILE *gp;
-    int rule, s, first = 1;
+    int rule, s, k, first = 1;
+    double emax = 3; /* percent: the 1 % and 2 % budget lines always show */
+    for (rule = 0; rule < 2; rule++)
+        for (k = 0; k < lists[rule].n; k++)
+            if (usable(lists[rule].r[k]) && 150 * err_of(lists[rule].r[k]) > emax) emax = 150 * err_of(lists[rule].r[k]);
     snprintf(path, sizeof path, "%s/sweep_%s.gp", b->out, sd->name);
     gp = fopen(path, "w");
     if (!gp) return;
-    fprintf(gp, "set terminal pngcairo size 960,640 font ',10'\nset output 'sweep_%s.png'\nset logscale xy\nset grid\n"
-                "set title \"%s: wall time in ash_step against error (RMS distance / side, worst step); "
+    fprintf(gp, "set terminal pngcairo size 960,640 font ',10' noenhanced\nset output 'sweep_%s.png'\nset logscale xy\nset grid\n"
+                "set xrange [%g:%g]\n"
+                "set title \"%s: %s time in ash_step against error (RMS distance / side, worst step); "
                 "the reference (error 0) drawn at %g %%\"\n"
-                "set xlabel 'error (%% of the sheet side)'\nset ylabel 'wall s (median)'\nset key outside right top\n"
+                "set xlabel 'error (%% of the sheet side)'\nset ylabel '%s s in ash_step (median)'\nset key outside right top\n"
                 "set arrow 1 from 1, graph 0 to 1, graph 1 nohead dt 3 lc rgb '#777777'\n"
                 "set arrow 2 from 2, graph 0 to 2, graph 1 nohead dt 3 lc rgb '#777777'\nplot ",
-            sd->name, sd->name, ERR_FLOOR_PCT);
+            sd->name, ERR_FLOOR_PCT / 2, emax, sd->name, b->use_wall ? "wall" : "CPU", ERR_FLOOR_PCT,
+            b->use_wall ? "wall" : "thread CPU");
     for (rule = 0; rule < 2; rule++) {
         static const char *what[3] = {"uniform", "adaptive", "Pareto front"};
         int n[3];
@@ -219,6 +228,7 @@ static void plot(bench *b, const scene_def *sd, rec_list lists[2])
     fclose(gp);
     if (first || !b->gnuplot) {
         fprintf(b->md, "\n(no plot: %s)\n", first ? "no finished runs" : "gnuplot is not installed");
+        if (b->gnuplot) b->plots_missing++;
         return;
     }
     snprintf(cmd, sizeof cmd, "cd '%s' && gnuplot sweep_%s.gp 2>gnuplot_%s.log", b->out, sd->name, sd->name);
@@ -228,7 +238,10 @@ static void plot(bench *b, const scene_def *sd, rec_list lists[2])
                        "both faster and more accurate). Data: sweep_%s_*.dat, script sweep_%s.gp.\n",
                 sd->name, sd->name, sd->name, sd->name);
         bench_progress(b, "plot %s/sweep_%s.png", b->out, sd->name);
-    } else fprintf(b->md, "\n(gnuplot failed: see gnuplot_%s.log)\n", sd->name);
+    } else {
+        fprintf(b->md, "\n(gnuplot failed: see gnuplot_%s.log)\n", sd->name);
+        b->plots_missing++;
+    }
 }
 
 static const bench_rec *fastest(const rec_list *l, int uniform, double budget)
@@ -238,7 +251,7 @@ static const bench_rec *fastest(const rec_list *l, int uniform, double budget)
     for (k = 0; k < l->n; k++) {
         const bench_rec *r = l->r[k];
         if (!usable(r) || (r->cfg.level >= 0) != uniform || err_of(r) > budget) continue;
-        if (!best || r->wall < best->wall) best = r;
+        if (!best || r->t < best->t) best = r;
     }
     return best;
 }
@@ -253,20 +266,20 @@ static void headline(bench *b, const scene_def *sd, rec_list lists[2])
             char line[600];
             if (a && u)
                 snprintf(line, sizeof line, "| %s | %s | %.0f %% | %s: %.3f s | %s: %.3f s | %.2fx |", sd->name, bench_rule_name(rule),
-                         100 * budgets[k], a->label, a->wall, u->label, u->wall, u->wall / a->wall);
+                         100 * budgets[k], a->label, a->t, u->label, u->t, u->t / a->t);
             else
                 snprintf(line, sizeof line, "| %s | %s | %.0f %% | %s | %s | - |", sd->name, bench_rule_name(rule), 100 * budgets[k],
                          a ? a->label : "none meets it", u ? u->label : "none meets it");
             fprintf(b->md, "%s\n", line);
             printf("  headline %s\n", line);
-            if (k == 0 && (!a || !u || u->wall / a->wall < 5))
+            if (k == 0 && (!a || !u || u->t / a->t < 5))
                 bench_note(b, "- **1 %% budget, %s, %s rule**: %s. The adaptive runs refine most of the sheet (see the sweep "
                               "table's active points), and below level 3 the uniform grids' errors are what the plot shows.",
                            sd->name, bench_rule_name(rule), !a ? "no adaptive run meets it" : !u ? "no uniform grid meets it" : "adaptive under 5x the best uniform grid");
             if (a && u) {
                 char cs[32];
                 snprintf(cs, sizeof cs, "%s_budget_%.0fpct", bench_rule_name(rule), 100 * budgets[k]);
-                bench_csv(b, "headline", sd->name, cs, "speedup", u->wall / a->wall);
+                bench_csv(b, "headline", sd->name, cs, "speedup", u->t / a->t);
             }
         }
 }
@@ -279,71 +292,73 @@ typedef struct scene_runs {
     int fine_steps;
 } scene_runs;
 
+/* The sweep of one rule, sized for a full run of about 25 minutes on 2 shared cores: the
+   consistent rule costs about 3x the paper's (its refined masses are lighter, so the explicit
+   sub-step is shorter), so it gets the uniform levels and the adaptive default only, and the
+   finer reference only on the cup; the poles get fewer S / dS variants than the cup. */
 static void sweep_rule(bench *b, const scene_def *sd, int rule, scene_runs *sr, bench_traj *ref, int top, int steps)
 {
     rec_list *l = &sr->lists[rule];
     bench_traj fine;
-    bench_rec *r;
-    int L, k;
-    static const double vary[4][2] = {{10, 15}, {45, 15}, {25, 5}, {25, 30}};
+    const bench_traj *f;
+    int L, k, cup = !strcmp(sd->name, "cup");
+    static const double vary[4][2] = {{45, 15}, {25, 30}, {10, 15}, {25, 5}};
     memset(&fine, 0, sizeof fine);
-    if (rule == BENCH_CONSISTENT) {
-        /* the finer reference: one level deeper, over the first steps only (its cost grows 8x) */
-        bench_cfg c = uniform_cfg(sd, rule, top + 1, b->tiny ? 2 : 20);
+    if (rule == BENCH_CONSISTENT && (cup || b->tiny)) {
+        /* the finer reference: one level deeper, over the first steps only (each level costs ~8x) */
+        bench_cfg c = uniform_cfg(sd, rule, top + 1, b->tiny ? 2 : 12);
         fine.level = top;
-        r = bench_run(b, &c, NULL, NULL, NULL, &fine);
+        sr->fine[rule] = bench_run(b, &c, NULL, NULL, NULL, &fine);
         sr->fine_steps = fine.steps;
-        sr->fine[rule] = r; /* not in the sweep: it covers the first steps only */
     }
+    f = fine.p ? &fine : NULL;
     if (!ref->p) {
         bench_cfg c = uniform_cfg(sd, rule, top, steps);
         ref->level = top;
-        add(l, bench_run(b, &c, NULL, NULL, fine.p ? &fine : NULL, ref), 1);
+        add(l, bench_run(b, &c, NULL, NULL, f, ref), 1);
     } else add(l, sr->t1u, 1);
     for (L = 0; L < top; L++) {
         bench_cfg c = uniform_cfg(sd, rule, L, steps);
-        add(l, bench_run(b, &c, NULL, ref, fine.p ? &fine : NULL, NULL), 0);
+        add(l, bench_run(b, &c, NULL, ref, f, NULL), 0);
     }
     {
         bench_cfg c = adaptive_cfg(sd, rule, 25, 15, top, steps);
-        add(l, bench_run(b, &c, NULL, ref, fine.p ? &fine : NULL, NULL), 0);
-        c.integ = BENCH_SYMPLECTIC;
-        add(l, bench_run(b, &c, NULL, ref, fine.p ? &fine : NULL, NULL), 0);
+        add(l, bench_run(b, &c, NULL, ref, f, NULL), 0);
         c.integ = BENCH_IMPLICIT;
-        add(l, bench_run(b, &c, NULL, ref, fine.p ? &fine : NULL, NULL), 0);
+        add(l, bench_run(b, &c, NULL, ref, f, NULL), 0);
+        if (rule == BENCH_PAPER) {
+            c.integ = BENCH_SYMPLECTIC;
+            add(l, bench_run(b, &c, NULL, ref, f, NULL), 0);
+        }
     }
+    if (rule == BENCH_CONSISTENT) { free_traj(&fine); return; }
     {
         bench_cfg c = uniform_cfg(sd, rule, top, steps);
-        c.integ = BENCH_SYMPLECTIC;
-        add(l, bench_run(b, &c, NULL, ref, fine.p ? &fine : NULL, NULL), 0);
         c.integ = BENCH_IMPLICIT;
-        add(l, bench_run(b, &c, NULL, ref, fine.p ? &fine : NULL, NULL), 0);
+        add(l, bench_run(b, &c, NULL, ref, NULL, NULL), 0);
+        c.integ = BENCH_SYMPLECTIC; c.level = top - 1;
+        add(l, bench_run(b, &c, NULL, ref, NULL, NULL), 0);
     }
-    if (rule == BENCH_PAPER) {
-        /* S, dS and the deepest level, one at a time around the paper's 25 / 15 / 3 */
-        for (k = 0; k < (b->tiny ? 1 : 4); k++) {
-            bench_cfg c = adaptive_cfg(sd, rule, vary[k][0], vary[k][1], top, steps);
-            add(l, bench_run(b, &c, NULL, ref, NULL, NULL), 0);
-        }
-        if (top > 1) {
-            bench_cfg c = adaptive_cfg(sd, rule, 25, 15, top - 1, steps);
-            add(l, bench_run(b, &c, NULL, ref, NULL, NULL), 0);
-        }
-        for (k = 1; k < 4; k++) {
-            bench_cfg c = adaptive_cfg(sd, rule, 25, 15, top, steps);
-            c.accum = k;
-            add(l, bench_run(b, &c, NULL, ref, NULL, NULL), 0);
-        }
-        {
-            bench_cfg c = uniform_cfg(sd, rule, top, steps);
-            c.accum = 1;
-            add(l, bench_run(b, &c, NULL, ref, NULL, NULL), 0);
-        }
-    } else if (!b->tiny) {
-        bench_cfg c = adaptive_cfg(sd, rule, 45, 15, top, steps);
-        add(l, bench_run(b, &c, NULL, ref, fine.p ? &fine : NULL, NULL), 0);
+    /* S, dS and the deepest level, one at a time around the paper's 25 / 15 / 3 */
+    for (k = 0; k < (b->tiny ? 1 : cup ? 4 : 2); k++) {
+        bench_cfg c = adaptive_cfg(sd, rule, vary[k][0], vary[k][1], top, steps);
+        add(l, bench_run(b, &c, NULL, ref, NULL, NULL), 0);
     }
-    free_traj(&fine);
+    if (top > 1) {
+        bench_cfg c = adaptive_cfg(sd, rule, 25, 15, top - 1, steps);
+        add(l, bench_run(b, &c, NULL, ref, NULL, NULL), 0);
+    }
+    for (k = 1; k < 4; k++) {
+        bench_cfg c = adaptive_cfg(sd, rule, 25, 15, top, steps);
+        if (!cup && k != 1) continue;
+        c.accum = k;
+        add(l, bench_run(b, &c, NULL, ref, NULL, NULL), 0);
+    }
+    if (cup) {
+        bench_cfg c = uniform_cfg(sd, rule, top, steps);
+        c.accum = 1;
+        add(l, bench_run(b, &c, NULL, ref, NULL, NULL), 0);
+    }
 }
 
 static void one_scene(bench *b, const scene_def *sd, int full_sweep, scene_runs *sr)
@@ -415,14 +430,14 @@ void bench_scenes(bench *b, int full_sweep)
                    "**Crease left**: `ash_max_crease_angle` after the last step, the largest opposite-spring angle at any "
                    "active mass, which the split condition (S + l dS at level l) is meant to bound. The budgets below use "
                    "the RMS, worst over steps.\n\n", sr[0].fine_steps);
-    fprintf(b->md, "## Speed against error\n\nPer scene and rule: uniform grids at levels 0 to 3 (10, 19, 37, 73), adaptive "
-                   "runs from 10 x 10 at the paper's S = 25, dS = 15, max level 3 and, one at a time, S = 10 and 45, dS = 5 and "
-                   "30, max level 2 (paper rule; the consistent rule, about 3x the cost, gets S = 45 only); explicit, "
-                   "symplectic and implicit Euler (implicit is skipped when `ash_create` returns ASH_ERR_UNAVAILABLE, i.e. "
-                   "without -DASH_USE_CHOLMOD); accumulation types long double (the library's default), double, float and "
-                   "compensated double on the adaptive default and double on uniform 73. Symplectic and implicit runs are "
-                   "compared with the explicit reference: their error includes the integrator's difference. Wall time: inside "
-                   "`ash_step`, median of the runs counted in *runs*.\n");
+    fprintf(b->md, "## Speed against error\n\nPer scene and rule: uniform grids at levels 0 to 3 (10, 19, 37, 73) and "
+                   "adaptive runs from 10 x 10 at the paper's S = 25, dS = 15, max level 3, with explicit and implicit Euler "
+                   "(implicit is skipped when `ash_create` returns ASH_ERR_UNAVAILABLE, i.e. without -DASH_USE_CHOLMOD). Paper "
+                   "rule only (the consistent rule costs about 3x, which the 25-minute budget cannot hold): symplectic Euler on "
+                   "the adaptive default and uniform level 2; S = 45 and dS = 30 (cup also S = 10 and dS = 5) one at a time; max "
+                   "level 2; accumulation in double (cup also float and compensated double) besides the library's default long "
+                   "double, and uniform 73 in double (cup). Symplectic runs are compared with the explicit reference, so their "
+                   "error includes the integrator's difference. Time: inside `ash_step`, median of the runs counted in *runs*.\n");
     for (s = 0; s < 2; s++) {
         for (rule = 0; rule < 2; rule++) {
             mark_pareto(&sr[s].lists[rule]);

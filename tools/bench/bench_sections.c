@@ -17,7 +17,6 @@ static const char *accum_long_name(int a)
    37 x 37, against long double. */
 static void accumulation_accuracy(bench *b, double err[4])
 {
-    static const char *bands[2] = {"refine.1.enabled=false", "refine.2.enabled=false"};
     bench_traj ref;
     int a;
     memset(&ref, 0, sizeof ref);
@@ -26,8 +25,8 @@ static void accumulation_accuracy(bench *b, double err[4])
         bench_cfg c;
         bench_rec *r;
         memset(&c, 0, sizeof c);
-        c.scene = "fig5_hanging.ini"; c.level = 2; c.accum = a; c.steps = b->tiny ? 3 : 60;
-        c.extra[0] = bands[0]; c.extra[1] = bands[1];
+        c.scene = "fig5_hanging.ini"; c.level = 2; c.accum = a; c.steps = b->tiny ? 3 : 30;
+        c.drop = "refine";
         r = bench_run(b, &c, NULL, a ? &ref : NULL, NULL, a ? NULL : &ref);
         err[a] = r->o.status == BENCH_OK ? r->o.err[0].max_worst : -1;
     }
@@ -37,19 +36,19 @@ static void accumulation_accuracy(bench *b, double err[4])
 void bench_throughput(bench *b)
 {
     double (*fn[4])(int, int, int, double *) = {bench_uniform_ns_0, bench_uniform_ns_1, bench_uniform_ns_2, bench_uniform_ns_3};
-    int steps = b->tiny ? 1 : 4, reps = b->tiny ? 1 : 5, a, room, n = 73;
+    int steps = b->tiny ? 1 : 3, reps = b->tiny ? 1 : 3, a, room, n = 73;
     double ns[4], eps[4], err[4], springs = 2.0 * n * (n - 1) + 2.0 * (n - 1) * (n - 1), per_spring[4];
     bench_progress(b, "throughput: uniform 73 x 73, paper rule, per accumulation type");
     for (a = 0; a < 4; a++) ns[a] = fn[a](0, steps, reps, &eps[a]);
     for (a = 0; a < 4; a++) per_spring[a] = ns[a] * eps[a] / springs;
     accumulation_accuracy(b, err);
     fprintf(b->md, "## Throughput\n\nUniform 73 x 73 sheet (level 3 everywhere; %.0f structural and shear springs), paper rule, "
-                   "explicit Euler, one edge clamped, default cloth; median of %d runs of %d steps. The gather kernel evaluates "
+                   "explicit Euler, one edge clamped, default cloth; thread CPU time, median of %d runs of %d steps. The gather kernel evaluates "
                    "each spring from both of its masses: %.0f evaluations per sub-step, so a spring per sub-step costs %.2f "
                    "evaluations. *Accuracy*: largest distance from the long-double trajectory (Figure 5's sheet, uniform 37 x 37, "
                    "%d steps), divided by the side.\n\n| accumulation | ns / evaluation | ns / spring / sub-step | vs double | "
                    "accuracy vs long double |\n|---|---|---|---|---|\n",
-            springs, reps, steps, eps[1], eps[1] / springs, b->tiny ? 3 : 60);
+            springs, reps, steps, eps[1], eps[1] / springs, b->tiny ? 3 : 30);
     for (a = 0; a < 4; a++) {
         char acc[48];
         if (a == 0) snprintf(acc, sizeof acc, "(reference)");
@@ -80,7 +79,7 @@ void bench_throughput(bench *b)
     {
         double first = 0, worst = 0;
         for (room = 2; room <= 5; room++) {
-            double v = bench_room_ns_1(room, b->tiny ? 1 : 3, b->tiny ? 1 : 5);
+            double v = bench_room_ns_1(room, b->tiny ? 1 : 3, b->tiny ? 1 : 3);
             int w = 9 * (1 << room) + 1;
             if (room == 2) first = v;
             if (v / first > worst) worst = v / first;
@@ -95,15 +94,18 @@ void bench_throughput(bench *b)
 
 /* --- resolution consistency ------------------------------------------------------------- */
 
+/* 0.6 s: the fall and the bottom of the first swing (level 3 under the consistent rule takes
+   736 sub-steps a step: the whole 3 s of the file would be minutes) */
+#define FIG5_STEPS(b) ((b)->tiny ? 3 : 36)
+
 static void consistency_hanging(bench *b)
 {
-    static const char *bands[2] = {"refine.1.enabled=false", "refine.2.enabled=false"};
     int rule, level, top = b->tiny ? 1 : 3;
-    fprintf(b->md, "### Figure 5's hanging sheet\n\nexamples/fig5_hanging.ini without its two bands, uniform at level L "
+    fprintf(b->md, "### Figure 5's hanging sheet\n\nexamples/fig5_hanging.ini without its two [refine] bands, uniform at level L "
                    "(start_level = max_level = L, not adaptive), %d steps (%.2f s: the fall and the first swing). *Sag*: the "
                    "free edge's lowest mean height during the run; *width*: the free edge's length between its corners at the "
                    "end; *energy*: gravity + elastic at the end.\n\n| rule | level | grid | sag (m) | width (m) | energy (J) | "
-                   "mass (kg) | wall s |\n|---|---|---|---|---|---|---|---|\n", b->tiny ? 3 : 60, (b->tiny ? 3 : 60) / 60.0);
+                   "mass (kg) | %s s |\n|---|---|---|---|---|---|---|---|\n", FIG5_STEPS(b), FIG5_STEPS(b) / 60.0, b->use_wall ? "wall" : "CPU");
     for (rule = 0; rule < 2; rule++)
         for (level = 0; level <= top; level++) {
             bench_cfg c;
@@ -113,8 +115,8 @@ static void consistency_hanging(bench *b)
             int n = 9 * (1 << level) + 1;
             memset(&c, 0, sizeof c);
             memset(&m, 0, sizeof m);
-            c.scene = "fig5_hanging.ini"; c.level = level; c.rule = rule; c.steps = b->tiny ? 3 : 60;
-            c.extra[0] = bands[0]; c.extra[1] = bands[1];
+            c.scene = "fig5_hanging.ini"; c.level = level; c.rule = rule; c.steps = FIG5_STEPS(b);
+            c.drop = "refine";
             m.free_edge = 2; m.edge_until = 1e9;
             r = bench_run(b, &c, &m, NULL, NULL, NULL);
             if (r->o.status != BENCH_OK) {
@@ -122,7 +124,7 @@ static void consistency_hanging(bench *b)
                 continue;
             }
             fprintf(b->md, "| %s | %d | %d x %d | %.4f | %.4f | %.4f | %.3f | %.2f |\n", bench_rule_name(rule), level, n, n,
-                    r->o.edge_low, r->o.edge_width, r->o.energy_pot, r->o.mass, r->wall);
+                    r->o.edge_low, r->o.edge_width, r->o.energy_pot, r->o.mass, r->t);
             snprintf(cs, sizeof cs, "fig5_L%d", level);
             bench_csv(b, "consistency", bench_rule_name(rule), cs, "sag_m", r->o.edge_low);
             bench_csv(b, "consistency", bench_rule_name(rule), cs, "width_m", r->o.edge_width);
@@ -199,36 +201,39 @@ static void peer_hang(bench *b)
     double best73 = 0, adapt = 0;
     fprintf(b->md, "### \"hang\"\n\nexamples/peer_hang.ini: exactly PEER_SCENES.md's scene 1 (1 m, N x N, 1 kg, k = 1000 N/m, "
                    "c = 0.1 N s/m, both shear diagonals, edge x = 0 pinned, 2 s; 1/60 s steps, each split into the smallest "
-                   "stable number of sub-steps). *Wall / sim s*: wall seconds in ash_step per simulated second. *Free edge "
+                   "stable number of sub-steps). *Time / sim s*: seconds in ash_step per simulated second, thread CPU (wall in brackets). *Free edge "
                    "low*: its lowest mean height until 0.6 s (peers: -0.91 to -1.01 m). *Stretch*: the largest stretch of a "
                    "segment along x between neighbours of the N x N lattice, every 10 steps (peers: 0.6-3 %%).\n\n"
-                   "| N | integrator | wall / sim s | Taichi | Taichi / ours | free edge low (m) | stretch |\n|---|---|---|---|---|---|---|\n");
+                   "| N | integrator | time / sim s | Taichi | Taichi / ours | free edge low (m) | stretch |\n|---|---|---|---|---|---|---|\n");
     for (k = 0; k < last; k++)
         for (integ = 0; integ < 2; integ++) {
-            bench_rec *r = peer_run(b, "peer_hang.ini", peer_n[k], integ, 1);
-            double w = r->o.sim_time > 0 ? r->wall / r->o.sim_time : 0;
+            bench_rec *r;
+            double w;
             char st[400], cs[16];
+            if (integ == BENCH_EXPLICIT && peer_n[k] == 73) continue; /* minutes of forward Euler: see the N = 37 row */
+            r = peer_run(b, "peer_hang.ini", peer_n[k], integ, 1);
+            w = r->o.sim_time > 0 ? r->t / r->o.sim_time : 0;
             if (r->o.status != BENCH_OK) {
                 fprintf(b->md, "| %d | %s | %s | %.3f | | | |\n", peer_n[k], bench_integ_name(integ), bench_status_text(r, st, sizeof st), taichi[k]);
                 continue;
             }
             if (k == 3 && (best73 == 0 || w < best73)) best73 = w;
-            fprintf(b->md, "| %d | %s | %.3f | %.3f | %.2fx | %.3f | %.2f %% |\n", peer_n[k], bench_integ_name(integ), w, taichi[k],
-                    taichi[k] / w, r->o.edge_low, 100 * r->o.stretch);
+            fprintf(b->md, "| %d | %s | %.3f (%.3f) | %.3f | %.2fx | %.3f | %.2f %% |\n", peer_n[k], bench_integ_name(integ), w,
+                    r->wall / r->o.sim_time, taichi[k], taichi[k] / w, r->o.edge_low, 100 * r->o.stretch);
             snprintf(cs, sizeof cs, "N%d", peer_n[k]);
-            bench_csv(b, "peer_hang", bench_integ_name(integ), cs, "wall_per_sim_s", w);
+            bench_csv(b, "peer_hang", bench_integ_name(integ), cs, "time_per_sim_s", w);
             bench_csv(b, "peer_hang", bench_integ_name(integ), cs, "free_edge_low_m", r->o.edge_low);
             bench_csv(b, "peer_hang", bench_integ_name(integ), cs, "stretch", r->o.stretch);
         }
     for (integ = 0; integ < 2; integ++) {
         bench_rec *r = peer_run(b, "peer_hang.ini", 0, integ, 1);
-        double w = r->o.sim_time > 0 ? r->wall / r->o.sim_time : 0;
+        double w = r->o.sim_time > 0 ? r->t / r->o.sim_time : 0;
         char st[400];
         if (r->o.status != BENCH_OK) { fprintf(b->md, "| adaptive from 10 | %s | %s |||||\n", bench_integ_name(integ), bench_status_text(r, st, sizeof st)); continue; }
         if (adapt == 0 || w < adapt) adapt = w;
-        fprintf(b->md, "| adaptive from 10 (S 25, dS 15, L%d; %d active at the end) | %s | %.3f | | | %.3f | %.2f %% |\n", r->cfg.max_level,
-                r->o.active_last, bench_integ_name(integ), w, r->o.edge_low, 100 * r->o.stretch);
-        bench_csv(b, "peer_hang", bench_integ_name(integ), "adaptive10", "wall_per_sim_s", w);
+        fprintf(b->md, "| adaptive from 10 (S 25, dS 15, L%d; %d active at the end) | %s | %.3f (%.3f) | | | %.3f | %.2f %% |\n",
+                r->cfg.max_level, r->o.active_last, bench_integ_name(integ), w, r->wall / r->o.sim_time, r->o.edge_low, 100 * r->o.stretch);
+        bench_csv(b, "peer_hang", bench_integ_name(integ), "adaptive10", "time_per_sim_s", w);
     }
     if (!b->tiny) {
         fprintf(b->md, "\nTarget: N = 73 at least 5x faster than Taichi's 3.8 s (0.76 s per simulated second or less): %s "
@@ -236,7 +241,7 @@ static void peer_hang(bench *b)
                 best73 > 0 && best73 <= 0.76 ? "met" : "missed", best73, best73 > 0 ? 3.8 / best73 : 0,
                 adapt > 0 && best73 > 0 && adapt < best73 ? "met" : "missed", adapt);
         if (!(best73 > 0 && best73 <= 0.76))
-            bench_note(b, "- **Peer hang, N = 73**: %.3f wall s per simulated second at best against the 0.76 s target (%.1fx "
+            bench_note(b, "- **Peer hang, N = 73**: %.3f s (thread CPU) per simulated second at best against the 0.76 s target (%.1fx "
                           "over; Taichi 3.8 s). With k = 1000 N/m on 1/73^2 kg particles the stable sub-step is tiny (the "
                           "substep count is in runs.csv), and each sub-step costs the throughput above.",
                        best73, best73 / 0.76);
@@ -254,7 +259,7 @@ static void peer_poles(bench *b)
                    "poles of radius 0.02 m, z 0..1, at (0.5 +- 0.25, +-0.25); no floor; thickness 0.01 m; 2 s). The peers: "
                    "Taichi and Newton let the sheet fall through at N = 10 and 19; PyBullet and MuJoCo caught it at N = 10; "
                    "MuJoCo's pole tips pierced it from N = 19. *Caught*: the mean height at 2 s is above 0.5 m (a sheet that "
-                   "falls through is 18 m below by then).\n\n| N | integrator | wall / sim s | mean z at 2 s (m) | lowest z (m) | "
+                   "falls through is 18 m below by then).\n\n| N | integrator | time / sim s | mean z at 2 s (m) | lowest z (m) | "
                    "caught | stretch |\n|---|---|---|---|---|---|---|\n");
     for (k = 0; k <= last; k++)
         for (integ = 0; integ < 2; integ++) {
@@ -264,12 +269,13 @@ static void peer_poles(bench *b)
             char st[400], cs[16];
             if (integ == BENCH_EXPLICIT && n >= 37) continue; /* forward Euler at N >= 37: minutes, and the hang table shows its cost */
             r = peer_run(b, "peer_poles.ini", n, integ, 0);
-            w = r->o.sim_time > 0 ? r->wall / r->o.sim_time : 0;
+            w = r->o.sim_time > 0 ? r->t / r->o.sim_time : 0;
             snprintf(cs, sizeof cs, n ? "N%d" : "adaptive10", n);
             if (r->o.status != BENCH_OK) { fprintf(b->md, "| %s | %s | %s |||||\n", cs, bench_integ_name(integ), bench_status_text(r, st, sizeof st)); continue; }
-            fprintf(b->md, "| %s | %s | %.3f | %.3f | %.3f | %s | %.2f %% |\n", n ? cs + 1 : "adaptive from 10", bench_integ_name(integ), w,
+            fprintf(b->md, "| %s | %s | %.3f (%.3f) | %.3f | %.3f | %s | %.2f %% |\n", n ? cs + 1 : "adaptive from 10", bench_integ_name(integ), w,
+                    r->wall / r->o.sim_time,
                     r->o.mean_z, r->o.min_z, r->o.mean_z > 0.5 ? "yes" : "no", 100 * r->o.stretch);
-            bench_csv(b, "peer_poles", bench_integ_name(integ), cs, "wall_per_sim_s", w);
+            bench_csv(b, "peer_poles", bench_integ_name(integ), cs, "time_per_sim_s", w);
             bench_csv(b, "peer_poles", bench_integ_name(integ), cs, "mean_z_m", r->o.mean_z);
         }
 }

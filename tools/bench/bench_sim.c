@@ -38,6 +38,12 @@ static double bs_wall(void *u)
     return bs_clock(CLOCK_MONOTONIC);
 }
 
+static double bs_cpu(void *u)
+{
+    (void)u;
+    return bs_clock(CLOCK_THREAD_CPUTIME_ID);
+}
+
 static double bs_dist(const double a[3], const double b[3])
 {
     double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
@@ -179,6 +185,42 @@ static int bs_steps(const bench_sim_in *in, ashs_world *w, bench_sim_out *o)
     return BENCH_OK;
 }
 
+/* Loads the scene, leaving out every [drop] section when drop is given. */
+static ashs_result bs_load(const char *path, const char *drop, ashs_scene **sc, ashs_error *err)
+{
+    char dir[ASHS_MAX_PATH], line[512], head[80];
+    FILE *f;
+    char *text;
+    size_t n = 0, cap = 1 << 16, len;
+    int skipping = 0;
+    ashs_result r;
+    const char *slash;
+    if (!drop) return ashs_load(path, sc, err);
+    f = fopen(path, "r");
+    text = (char *)malloc(cap);
+    if (!f || !text) { if (f) fclose(f); free(text); return ashs_load(path, sc, err); }
+    snprintf(head, sizeof head, "[%s]", drop);
+    while (fgets(line, sizeof line, f)) {
+        if (line[0] == '[') skipping = !strncmp(line, head, strlen(head));
+        if (skipping) continue;
+        len = strlen(line);
+        if (n + len + 1 > cap) {
+            char *g = (char *)realloc(text, cap * 2);
+            if (!g) break;
+            text = g;
+            cap *= 2;
+        }
+        memcpy(text + n, line, len);
+        n += len;
+    }
+    fclose(f);
+    slash = strrchr(path, '/');
+    snprintf(dir, sizeof dir, "%.*s", slash ? (int)(slash - path) : 1, slash ? path : ".");
+    r = ashs_load_memory(text, n, path, dir, sc, err);
+    free(text);
+    return r;
+}
+
 static int bs_run(const bench_sim_in *in, bench_sim_out *o)
 {
     ashs_scene *sc = NULL;
@@ -188,7 +230,7 @@ static int bs_run(const bench_sim_in *in, bench_sim_out *o)
     ash_stats st;
     int k;
     memset(o, 0, sizeof *o);
-    if (ashs_load(in->scene_path, &sc, &err) != ASHS_OK) { bs_fail(o, BENCH_FAILED, "scene", err.text); return o->status; }
+    if (bs_load(in->scene_path, in->drop_section, &sc, &err) != ASHS_OK) { bs_fail(o, BENCH_FAILED, "scene", err.text); return o->status; }
     if (in->implicit && !bs_implicit_available(sc, o)) { ashs_free(sc); return o->status; }
     for (k = 0; k < in->nsets; k++)
         if (ashs_set_arg(sc, in->sets[k]) != ASHS_OK) {
@@ -202,7 +244,7 @@ static int bs_run(const bench_sim_in *in, bench_sim_out *o)
         return o->status;
     }
     memset(&bo, 0, sizeof bo);
-    bo.clock = bs_wall;
+    bo.clock = in->cpu_clock ? bs_cpu : bs_wall;
     if (ashs_build(sc, &bo, &w) != ASHS_OK) { bs_fail(o, BENCH_FAILED, "build", w.error); ashs_free(sc); return o->status; }
     o->steps = sc->run.steps;
     o->nx = sc->desc.nx; o->ny = sc->desc.ny;
