@@ -16,11 +16,13 @@
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: bench [--out DIR] [--tiny] [--only throughput|table1|sweep|consistency|peers] [--repeats N] [--wall]\n"
+    fprintf(f, "usage: bench [--out DIR] [--tiny] [--only throughput|table1|sweep|consistency|peers] [--repeats N] [--wall] [--more]\n"
                "  --tiny     a seconds-long run over every section (make test)\n"
                "  --only     one section (table1 is part of sweep)\n"
                "  --repeats  timing runs per configuration whose first run is short (default 3)\n"
-               "  --wall     rank and plot by wall-clock time instead of thread CPU time\n");
+               "  --wall     rank and plot by wall-clock time instead of thread CPU time\n"
+               "  --more     also what the 25-minute budget leaves out: the consistent rule's sweep on the poles, the\n"
+               "             poles' S = 10 and dS = 5 and accumulation variants, forward Euler on the peer scenes at N = 73\n");
 }
 
 static int wants(const bench *b, const char *section) { return !b->only || !strcmp(b->only, section); }
@@ -31,8 +33,8 @@ static void header(bench *b)
     fprintf(b->md, "Machine: %s (%d logical CPUs, shared with other jobs). Commit %s. %s run",
             b->cpu, b->ncpu, b->commit, b->tiny ? "**Tiny** (make test: cut-down scenes, numbers meaningless)" : "Full");
     if (b->only) fprintf(b->md, ", section %s only", b->only);
-    fprintf(b->md, "; produced by `build/bench%s%s%s` (`make bench`).\n\n", b->tiny ? " --tiny" : "", b->only ? " --only " : "",
-            b->only ? b->only : "");
+    fprintf(b->md, "; produced by `build/bench%s%s%s%s%s` (`make bench`).\n\n", b->tiny ? " --tiny" : "", b->only ? " --only " : "",
+            b->only ? b->only : "", b->more ? " --more" : "", b->use_wall ? " --wall" : "");
     fprintf(b->md, "Timings are seconds inside `ash_step` only (sampling for the error happens between steps). %s "
                    "Compare them as ratios within this one run, never across runs; runs.csv has wall and CPU seconds of every "
                    "run. A configuration whose first run took under %.0f s of wall time is run %d times and the median is "
@@ -87,6 +89,7 @@ int main(int argc, char **argv)
         else if (!strcmp(argv[i], "--only") && i + 1 < argc) b.only = argv[++i];
         else if (!strcmp(argv[i], "--repeats") && i + 1 < argc) b.repeats = atoi(argv[++i]);
         else if (!strcmp(argv[i], "--wall")) b.use_wall = 1;
+        else if (!strcmp(argv[i], "--more")) b.more = 1;
         else if (!strcmp(argv[i], "--help")) { usage(stdout); return 0; }
         else { usage(stderr); return 2; }
     }

@@ -39,6 +39,7 @@ typedef struct bench {
     FILE *csv, *runs_csv, *md;
     int tiny, repeats, ncpu, gnuplot;
     int use_wall;              /* rank by wall time (--wall) instead of thread CPU time */
+    int more;                  /* --more: what the 25-minute budget leaves out */
     const char *out, *only;
     char cpu[256], commit[96], load_start[64];
     double t0;

@@ -256,6 +256,26 @@ static const bench_rec *fastest(const rec_list *l, int uniform, double budget)
     return best;
 }
 
+static const bench_rec *most_accurate_adaptive(const rec_list *l)
+{
+    const bench_rec *best = NULL;
+    int k;
+    for (k = 0; k < l->n; k++)
+        if (usable(l->r[k]) && l->r[k]->cfg.level < 0 && (!best || err_of(l->r[k]) < err_of(best))) best = l->r[k];
+    return best;
+}
+
+/* CPU (or wall) time of the adaptive run at the paper's settings with the file's integrator. */
+static double default_adaptive_time(const rec_list *l)
+{
+    int k;
+    for (k = 0; k < l->n; k++) {
+        const bench_cfg *c = &l->r[k]->cfg;
+        if (usable(l->r[k]) && c->level < 0 && c->S == 25 && c->dS == 15 && c->integ == BENCH_EXPLICIT && c->accum == 0) return l->r[k]->t;
+    }
+    return 0;
+}
+
 static void headline(bench *b, const scene_def *sd, rec_list lists[2])
 {
     static const double budgets[2] = {0.01, 0.02};
@@ -264,6 +284,10 @@ static void headline(bench *b, const scene_def *sd, rec_list lists[2])
         for (k = 0; k < 2; k++) {
             const bench_rec *a = fastest(&lists[rule], 0, budgets[k]), *u = fastest(&lists[rule], 1, budgets[k]);
             char line[600];
+            if (lists[rule].n == 0) {
+                fprintf(b->md, "| %s | %s | %.0f %% | not run (`--more`) | | |\n", sd->name, bench_rule_name(rule), 100 * budgets[k]);
+                continue;
+            }
             if (a && u)
                 snprintf(line, sizeof line, "| %s | %s | %.0f %% | %s: %.3f s | %s: %.3f s | %.2fx |", sd->name, bench_rule_name(rule),
                          100 * budgets[k], a->label, a->t, u->label, u->t, u->t / a->t);
@@ -272,10 +296,19 @@ static void headline(bench *b, const scene_def *sd, rec_list lists[2])
                          a ? a->label : "none meets it", u ? u->label : "none meets it");
             fprintf(b->md, "%s\n", line);
             printf("  headline %s\n", line);
-            if (k == 0 && (!a || !u || u->t / a->t < 5))
-                bench_note(b, "- **1 %% budget, %s, %s rule**: %s. The adaptive runs refine most of the sheet (see the sweep "
-                              "table's active points), and below level 3 the uniform grids' errors are what the plot shows.",
-                           sd->name, bench_rule_name(rule), !a ? "no adaptive run meets it" : !u ? "no uniform grid meets it" : "adaptive under 5x the best uniform grid");
+            if (k == 0 && (!a || !u || u->t / a->t < 5)) {
+                const bench_rec *best = most_accurate_adaptive(&lists[rule]);
+                char verdict[64];
+                if (a && u) snprintf(verdict, sizeof verdict, "adaptive %.2fx the best uniform grid, short of 5x", u->t / a->t);
+                else snprintf(verdict, sizeof verdict, "%s", !a ? "no adaptive run meets it" : "no uniform grid meets it");
+                if (best)
+                    bench_note(b, "- **1 %% budget, %s, %s rule**: %s. The most accurate adaptive run, %s, has %.2f %% RMS (worst "
+                                  "step) and ends with %d of the reference's %d points active (%.0f %%); the fastest uniform grid "
+                                  "within 1 %% is %s (%.2f s against the adaptive default's %.2f s).",
+                               sd->name, bench_rule_name(rule), verdict, best->label, 100 * err_of(best), best->o.active_last,
+                               lists[rule].r[0]->o.active_last, 100.0 * best->o.active_last / lists[rule].r[0]->o.active_last,
+                               u ? u->label : "none", u ? u->t : 0, default_adaptive_time(&lists[rule]));
+            }
             if (a && u) {
                 char cs[32];
                 snprintf(cs, sizeof cs, "%s_budget_%.0fpct", bench_rule_name(rule), 100 * budgets[k]);
@@ -301,10 +334,10 @@ static void sweep_rule(bench *b, const scene_def *sd, int rule, scene_runs *sr, 
     rec_list *l = &sr->lists[rule];
     bench_traj fine;
     const bench_traj *f;
-    int L, k, cup = !strcmp(sd->name, "cup");
+    int L, k, cup = !strcmp(sd->name, "cup") || b->more;
     static const double vary[4][2] = {{45, 15}, {25, 30}, {10, 15}, {25, 5}};
     memset(&fine, 0, sizeof fine);
-    if (rule == BENCH_CONSISTENT && (cup || b->tiny)) {
+    if (rule == BENCH_CONSISTENT && (!strcmp(sd->name, "cup") || b->tiny)) {
         /* the finer reference: one level deeper, over the first steps only (each level costs ~8x) */
         bench_cfg c = uniform_cfg(sd, rule, top + 1, b->tiny ? 2 : 12);
         fine.level = top;
@@ -377,6 +410,10 @@ static void one_scene(bench *b, const scene_def *sd, int full_sweep, scene_runs 
     }
     if (full_sweep)
         for (rule = 0; rule < 2; rule++) {
+            if (rule == BENCH_CONSISTENT && strcmp(sd->name, "cup") && !b->tiny && !b->more) {
+                bench_progress(b, "scene %s: no consistent-rule sweep (--more adds it)", sd->name);
+                continue;
+            }
             bench_progress(b, "scene %s: sweep, %s rule", sd->name, bench_rule_name(rule));
             if (rule == BENCH_PAPER && !b->tiny) { ref = t1ref; memset(&t1ref, 0, sizeof t1ref); } /* the same run */
             sweep_rule(b, sd, rule, sr, &ref, top, steps);

@@ -68,8 +68,8 @@ void bench_throughput(bench *b)
     if (per_spring[1] >= 3)
         bench_note(b, "- **Throughput**: %.2f ns per spring per sub-step in double against the 3 ns target, %.1fx over. Each "
                       "spring is evaluated from both of its masses (%.2f evaluations per spring per sub-step), each evaluation "
-                      "a scalar square root and division; a 3 ns spring needs one evaluation per spring and a vectorised "
-                      "kernel over uniform rows. (Another branch works on this kernel.)",
+                      "a scalar square root and division (ash__accel); 3 ns would take evaluating each spring once and a "
+                      "vectorised loop over uniform rows. (Another branch is optimising this kernel.)",
                    per_spring[1], per_spring[1] / 3, eps[1] / springs);
     if (ns[0] > 2 * ns[1]) bench_note(b, "- **Long double**: %.2fx double, above the 2x target.", ns[0] / ns[1]);
     bench_progress(b, "throughput: one refined patch in grids with room 2..5");
@@ -103,7 +103,7 @@ static void consistency_hanging(bench *b)
     int rule, level, top = b->tiny ? 1 : 3;
     fprintf(b->md, "### Figure 5's hanging sheet\n\nexamples/fig5_hanging.ini without its two [refine] bands, uniform at level L "
                    "(start_level = max_level = L, not adaptive), %d steps (%.2f s: the fall and the first swing). *Sag*: the "
-                   "free edge's lowest mean height during the run; *width*: the free edge's length between its corners at the "
+                   "free edge's lowest mean height during the run (it starts at 1.1 m); *width*: the free edge's length between its corners at the "
                    "end; *energy*: gravity + elastic at the end.\n\n| rule | level | grid | sag (m) | width (m) | energy (J) | "
                    "mass (kg) | %s s |\n|---|---|---|---|---|---|---|---|\n", FIG5_STEPS(b), FIG5_STEPS(b) / 60.0, b->use_wall ? "wall" : "CPU");
     for (rule = 0; rule < 2; rule++)
@@ -136,8 +136,8 @@ static void consistency_draped(bench *b, const char *file, const char *name)
 {
     int rule, level, top = b->tiny ? 1 : 3;
     fprintf(b->md, "\n### Draped: the %s scene (examples/%s), uniform levels\n\nThe same runs as the sweep's uniform grids, "
-                   "after the last step: *sag*: the lowest point; *width*: the sheet's extent along x; *energy*: gravity + "
-                   "elastic.\n\n| rule | level | grid | sag (m) | width (m) | energy (J) | mass (kg) |\n|---|---|---|---|---|---|---|\n",
+                   "after the last step: *sag*: the lowest point of the sheet; *width*: its extent along x; *energy*: gravity + "
+                   "elastic.\n\n| rule | level | grid | lowest z (m) | width (m) | energy (J) | mass (kg) |\n|---|---|---|---|---|---|---|\n",
             name, file);
     for (rule = 0; rule < 2; rule++)
         for (level = 0; level <= top; level++) {
@@ -210,7 +210,7 @@ static void peer_hang(bench *b)
             bench_rec *r;
             double w;
             char st[400], cs[16];
-            if (integ == BENCH_EXPLICIT && peer_n[k] == 73) continue; /* minutes of forward Euler: see the N = 37 row */
+            if (integ == BENCH_EXPLICIT && peer_n[k] == 73 && !b->more) continue; /* minutes of forward Euler: see N = 37 */
             r = peer_run(b, "peer_hang.ini", peer_n[k], integ, 1);
             w = r->o.sim_time > 0 ? r->t / r->o.sim_time : 0;
             if (r->o.status != BENCH_OK) {
@@ -267,7 +267,7 @@ static void peer_poles(bench *b)
             bench_rec *r;
             double w;
             char st[400], cs[16];
-            if (integ == BENCH_EXPLICIT && n >= 37) continue; /* forward Euler at N >= 37: minutes, and the hang table shows its cost */
+            if (integ == BENCH_EXPLICIT && n >= 37 && !(b->more && n == 73)) continue; /* forward Euler at N >= 37: minutes, and the hang table shows its cost */
             r = peer_run(b, "peer_poles.ini", n, integ, 0);
             w = r->o.sim_time > 0 ? r->t / r->o.sim_time : 0;
             snprintf(cs, sizeof cs, n ? "N%d" : "adaptive10", n);
