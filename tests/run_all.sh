@@ -26,7 +26,7 @@ fi
 check "make install honours PREFIX and DESTDIR; pkg-config finds it" bash -c "rm -rf $B/inst && make -s install PREFIX=/usr DESTDIR=$B/inst && test -f $B/inst/usr/include/adaptive_sheet.h && PKG_CONFIG_SYSROOT_DIR=$B/inst PKG_CONFIG_PATH=$B/inst/usr/lib/pkgconfig pkg-config --cflags adaptive_sheet | grep -q include"
 check "README embedding example" "$B/embed_example"
 check "cppcheck on the core implementation: no findings" bash tests/cppcheck.sh
-check "make bench, tiny run (writes its CSV and report)" bash -c "$B/bench --tiny --out $B/bench-tiny && test -s $B/bench-tiny/results.csv && grep -q Throughput $B/bench-tiny/report.md"
+check "make bench, tiny run (every section; CSV, report and, with gnuplot, the plots)" bash -c "$B/bench --tiny --out $B/bench-tiny && test -s $B/bench-tiny/results.csv && test -s $B/bench-tiny/runs.csv && for s in Throughput 'Table 1' 'Speed against error' 'Resolution consistency' 'Peer scenes'; do grep -q \"## \$s\" $B/bench-tiny/report.md || exit 1; done && { ! command -v gnuplot >/dev/null || test -s $B/bench-tiny/sweep_cup.png; }"
 count_runner "unit and physics tests" "$B/run_tests"
 ASH_TEST_QUICK=1 count_runner "unit tests under ASan+UBSan" "$B/run_tests_san"
 check "fuzz corpus and reproducers replayed under ASan+UBSan (gcc)" "$B/fuzz_api_replay" tests/fuzz/corpus_api tests/fuzz/reproducers_api
