@@ -103,6 +103,8 @@ int main(int argc, char **argv)
     if (wants(&b, "table1") || wants(&b, "sweep")) bench_scenes(&b, wants(&b, "sweep"));
     if (wants(&b, "consistency")) bench_consistency(&b);
     if (wants(&b, "peers")) bench_peers(&b);
+    fprintf(b.md, "## Summary\n\n%s\n", b.summary_len ? b.summary : "(no section with headline numbers ran)\n");
+    printf("\nsummary:\n%s", b.summary);
     fprintf(b.md, "## Where the targets are missed\n\n%s\n", b.notes_len ? b.notes : "Every target measured in this run was met.\n");
     machine_load(&b);
     bench_progress(&b, "done");

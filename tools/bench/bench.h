@@ -70,10 +70,10 @@ int bench_sim_run_2(const bench_sim_in *in, bench_sim_out *out);
 int bench_sim_run_3(const bench_sim_in *in, bench_sim_out *out);
 
 /* Throughput kernels (bench_kernel.c): ns per spring evaluation per sub-step. */
-double bench_uniform_ns_0(int rule, int steps, int reps, double *evals_per_substep);
-double bench_uniform_ns_1(int rule, int steps, int reps, double *evals_per_substep);
-double bench_uniform_ns_2(int rule, int steps, int reps, double *evals_per_substep);
-double bench_uniform_ns_3(int rule, int steps, int reps, double *evals_per_substep);
+double bench_uniform_ns_0(int rule, int steps, int reps, double time_step, double *evals_per_substep);
+double bench_uniform_ns_1(int rule, int steps, int reps, double time_step, double *evals_per_substep);
+double bench_uniform_ns_2(int rule, int steps, int reps, double time_step, double *evals_per_substep);
+double bench_uniform_ns_3(int rule, int steps, int reps, double time_step, double *evals_per_substep);
 double bench_room_ns_1(int room, int steps, int reps);
 
 #endif

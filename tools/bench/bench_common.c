@@ -26,17 +26,31 @@ void bench_progress(bench *b, const char *fmt, ...)
     fflush(stdout);
 }
 
+/* Appends one formatted line to a fixed text buffer (cut short when it is full). */
+static void append_line(char *buf, size_t cap, size_t *len, const char *fmt, va_list ap)
+{
+    int n;
+    if (*len + 2 >= cap) return;
+    n = vsnprintf(buf + *len, cap - *len - 1, fmt, ap);
+    if (n > 0) *len += (size_t)n < cap - *len - 1 ? (size_t)n : cap - *len - 2;
+    buf[(*len)++] = '\n';
+    buf[*len] = 0;
+}
+
 void bench_note(bench *b, const char *fmt, ...)
 {
     va_list ap;
-    int n;
-    if (b->notes_len + 2 >= sizeof b->notes) return;
     va_start(ap, fmt);
-    n = vsnprintf(b->notes + b->notes_len, sizeof b->notes - b->notes_len - 1, fmt, ap);
+    append_line(b->notes, sizeof b->notes, &b->notes_len, fmt, ap);
     va_end(ap);
-    if (n > 0) b->notes_len += (size_t)n < sizeof b->notes - b->notes_len - 1 ? (size_t)n : sizeof b->notes - b->notes_len - 2;
-    b->notes[b->notes_len++] = '\n';
-    b->notes[b->notes_len] = 0;
+}
+
+void bench_summary(bench *b, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    append_line(b->summary, sizeof b->summary, &b->summary_len, fmt, ap);
+    va_end(ap);
 }
 
 static void cpu_name(char *out, size_t n, int *count)

@@ -22,8 +22,9 @@ static double bk_now(void *u)
 }
 
 /* ns per spring evaluation per sub-step on a uniform 73 x 73 sheet (level 3), median of reps;
-   *evals_per_substep: spring evaluations in one sub-step (each spring is felt from both ends). */
-double NAME(bench_uniform_ns_)(int rule, int steps, int reps, double *evals_per_substep)
+   *evals_per_substep: spring evaluations in one sub-step (each spring is felt from both ends).
+   time_step > 0 replaces the default 1/60 s (fewer sub-steps per step, for the tiny run). */
+double NAME(bench_uniform_ns_)(int rule, int steps, int reps, double time_step, double *evals_per_substep)
 {
     double best[32], med;
     int r, k, i, n = reps < 32 ? reps : 32;
@@ -33,6 +34,7 @@ double NAME(bench_uniform_ns_)(int rule, int steps, int reps, double *evals_per_
         double t0;
         long long ev = 0, sub = 0;
         d.start_level = 3; d.adaptive = 0; d.rule = (ash_rule)rule; d.clock = bk_now;
+        if (time_step > 0) d.time_step = time_step;
         if (ash_create(&d, &s) != ASH_OK) return -1;
         for (i = 0; i < 10; i++) ash_clamp(s, i, 9, NULL, NULL);
         t0 = bk_now(NULL);

@@ -48,6 +48,8 @@ typedef struct bench {
     int failed_runs, plots_missing; /* --tiny exits 1 on either: make test catches a broken section */
     char notes[8192];          /* "where the targets are missed", collected from the sections */
     size_t notes_len;
+    char summary[4096];        /* the headline numbers, for the report's summary and stdout */
+    size_t summary_len;
 } bench;
 
 int bench_open(bench *b);
@@ -56,6 +58,8 @@ double bench_now(void);
 void bench_progress(bench *b, const char *fmt, ...);
 /* Appends a line to the closing section on the targets. */
 void bench_note(bench *b, const char *fmt, ...);
+/* Appends a line to the summary (report and stdout). */
+void bench_summary(bench *b, const char *fmt, ...);
 
 /* The label of a configuration ("cup adaptive paper explicit long-double S25 dS15 L3"). */
 void bench_label(const bench_cfg *c, char *out, size_t cap);

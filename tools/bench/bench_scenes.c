@@ -296,6 +296,12 @@ static void headline(bench *b, const scene_def *sd, rec_list lists[2])
                          a ? a->label : "none meets it", u ? u->label : "none meets it");
             fprintf(b->md, "%s\n", line);
             printf("  headline %s\n", line);
+            if (a && u)
+                bench_summary(b, "- %s, %s rule, %.0f %% budget: fastest adaptive %.3f s (%s), fastest uniform %.3f s (%s): %.2fx.",
+                              sd->name, bench_rule_name(rule), 100 * budgets[k], a->t, a->label, u->t, u->label, u->t / a->t);
+            else
+                bench_summary(b, "- %s, %s rule, %.0f %% budget: %s.", sd->name, bench_rule_name(rule), 100 * budgets[k],
+                              !a ? "no adaptive run meets it" : "no uniform grid meets it");
             if (k == 0 && (!a || !u || u->t / a->t < 5)) {
                 const bench_rec *best = most_accurate_adaptive(&lists[rule]);
                 char verdict[64];
@@ -440,6 +446,9 @@ void bench_scenes(bench *b, int full_sweep)
         fprintf(b->md, "%s: %.2fx against %.1fx, %s%s. ", scenes[s].name, ours, paper,
                 ours >= paper ? "met" : "missed by a factor ", ours >= paper ? "" : "");
         if (ours < paper && ours > 0) fprintf(b->md, "(%.1f)", paper / ours);
+        bench_summary(b, "- Table 1, %s: uniform 73 x 73 / adaptive = %.2fx (paper %.1fx); the adaptive run's error: RMS %.2f %% of "
+                         "the side at worst (max %.2f %%), %.2f %% at the last step.", scenes[s].name, ours, paper,
+                      100 * sr[s].t1a->o.err[0].rms_worst, 100 * sr[s].t1a->o.err[0].max_worst, 100 * sr[s].t1a->o.err[0].rms_last);
         if (ours < paper) {
             const bench_rec *u = sr[s].t1u, *a = sr[s].t1a;
             bench_note(b, "- **Table 1, %s**: uniform / adaptive %.2fx against the paper's %.1fx (%.1fx short). The adaptive run "
@@ -466,7 +475,11 @@ void bench_scenes(bench *b, int full_sweep)
                    "lattice, divided by the sheet's side (0.6 m); reported at the last step and as the worst over all steps. "
                    "**Crease left**: `ash_max_crease_angle` after the last step, the largest opposite-spring angle at any "
                    "active mass, which the split condition (S + l dS at level l) is meant to bound. The budgets below use "
-                   "the RMS, worst over steps.\n\n", sr[0].fine_steps);
+                   "the RMS, worst over steps.\n\nRead the paper rule's errors with care: under it every particle keeps the "
+                   "level-0 mass, so the uniform 73 x 73 reference weighs 53x the 10 x 10 sheet (the mass column of *Resolution "
+                   "consistency*) and an adaptive run lies in between; its error against the reference measures that "
+                   "difference in the sheet as much as discretisation. The consistent rule keeps mass per area, so there the "
+                   "error is the discretisation's.\n\n", sr[0].fine_steps);
     fprintf(b->md, "## Speed against error\n\nPer scene and rule: uniform grids at levels 0 to 3 (10, 19, 37, 73) and "
                    "adaptive runs from 10 x 10 at the paper's S = 25, dS = 15, max level 3, with explicit and implicit Euler "
                    "(implicit is skipped when `ash_create` returns ASH_ERR_UNAVAILABLE, i.e. without -DASH_USE_CHOLMOD). Paper "

@@ -35,11 +35,11 @@ static void accumulation_accuracy(bench *b, double err[4])
 
 void bench_throughput(bench *b)
 {
-    double (*fn[4])(int, int, int, double *) = {bench_uniform_ns_0, bench_uniform_ns_1, bench_uniform_ns_2, bench_uniform_ns_3};
+    double (*fn[4])(int, int, int, double, double *) = {bench_uniform_ns_0, bench_uniform_ns_1, bench_uniform_ns_2, bench_uniform_ns_3};
     int steps = b->tiny ? 1 : 3, reps = b->tiny ? 1 : 3, a, room, n = 73;
     double ns[4], eps[4], err[4], springs = 2.0 * n * (n - 1) + 2.0 * (n - 1) * (n - 1), per_spring[4];
     bench_progress(b, "throughput: uniform 73 x 73, paper rule, per accumulation type");
-    for (a = 0; a < 4; a++) ns[a] = fn[a](0, steps, reps, &eps[a]);
+    for (a = 0; a < 4; a++) ns[a] = fn[a](0, steps, reps, b->tiny ? 1.0 / 1200 : 0, &eps[a]);
     for (a = 0; a < 4; a++) per_spring[a] = ns[a] * eps[a] / springs;
     accumulation_accuracy(b, err);
     fprintf(b->md, "## Throughput\n\nUniform 73 x 73 sheet (level 3 everywhere; %.0f structural and shear springs), paper rule, "
@@ -59,6 +59,8 @@ void bench_throughput(bench *b)
         bench_csv(b, "throughput", bench_accum_name(a), "uniform73", "ns_per_spring_substep", per_spring[a]);
         if (a) bench_csv(b, "throughput", bench_accum_name(a), "fig5_L2", "max_dist_vs_long_double", err[a]);
     }
+    bench_summary(b, "- Throughput, uniform 73 x 73: %.2f ns per spring per sub-step in double (target 3), long double %.2fx "
+                     "double, compensated %.2fx.", per_spring[1], ns[0] / ns[1], ns[3] / ns[1]);
     printf("  ns per spring per sub-step: long double %.2f, double %.2f, float %.2f, compensated %.2f\n", per_spring[0],
            per_spring[1], per_spring[2], per_spring[3]);
     fprintf(b->md, "\nTargets: double under 3 ns per spring per sub-step: %s (%.2f ns%s). Long double at most 2x double: %s "
@@ -235,6 +237,8 @@ static void peer_hang(bench *b)
                 r->cfg.max_level, r->o.active_last, bench_integ_name(integ), w, r->wall / r->o.sim_time, r->o.edge_low, 100 * r->o.stretch);
         bench_csv(b, "peer_hang", bench_integ_name(integ), "adaptive10", "time_per_sim_s", w);
     }
+    bench_summary(b, "- Peer hang: N = 73 best %.3f s per simulated second (Taichi 3.8 s: %.2fx), adaptive from 10 best %.3f s.",
+                  best73, best73 > 0 ? 3.8 / best73 : 0, adapt);
     if (!b->tiny) {
         fprintf(b->md, "\nTarget: N = 73 at least 5x faster than Taichi's 3.8 s (0.76 s per simulated second or less): %s "
                        "(best %.3f s, %.2fx Taichi). Adaptive faster still: %s (%.3f s).\n",
