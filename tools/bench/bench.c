@@ -22,7 +22,8 @@ static void usage(FILE *f)
                "  --repeats  timing runs per configuration whose first run is short (default 3)\n"
                "  --wall     rank and plot by wall-clock time instead of thread CPU time\n"
                "  --more     also what the 25-minute budget leaves out: the consistent rule's sweep on the poles, the\n"
-               "             poles' S = 10 and dS = 5 and accumulation variants, forward Euler on the peer scenes at N = 73\n");
+               "             poles' S = 10 and dS = 5 and accumulation variants, the draped poles at uniform levels 0..3 for\n"
+               "             both rules, forward Euler on the peer scenes at N = 73 and adaptive\n");
 }
 
 static int wants(const bench *b, const char *section) { return !b->only || !strcmp(b->only, section); }

@@ -276,6 +276,23 @@ static double default_adaptive_time(const rec_list *l)
     return 0;
 }
 
+/* The reference run again with double instead of long-double accumulation: how far round-off
+   alone, amplified by the scene, moves the sheet. Budgets below it cannot be told apart. */
+static void noise_floor(bench *b, const scene_def *sd, const rec_list *l)
+{
+    int k;
+    for (k = 0; k < l->n; k++) {
+        const bench_rec *r = l->r[k];
+        if (!usable(r) || r->cfg.level < 0 || r->cfg.accum != 1 || l->reference[k] || r->cfg.level != l->r[0]->cfg.level) continue;
+        fprintf(b->md, "Noise floor, %s: the reference itself with double instead of long-double accumulation is %.2f %% RMS "
+                       "(worst step; max %.2f %%) away from it. Round-off alone, amplified by the scene's contacts and folds, "
+                       "moves the sheet that far, so errors below it measure chaos, not resolution.\n\n",
+                sd->name, 100 * err_of(r), 100 * r->o.err[0].max_worst);
+        bench_summary(b, "- Noise floor, %s: double instead of long-double accumulation on the reference moves it %.2f %% RMS "
+                         "(worst step).", sd->name, 100 * err_of(r));
+    }
+}
+
 static void headline(bench *b, const scene_def *sd, rec_list lists[2])
 {
     static const double budgets[2] = {0.01, 0.02};
@@ -443,9 +460,8 @@ void bench_scenes(bench *b, int full_sweep)
     for (s = 0; s < 2; s++) {
         double ours = sr[s].t1a->o.total > 0 ? sr[s].t1u->o.total / sr[s].t1a->o.total : 0;
         double paper = scenes[s].paper[0][4] / scenes[s].paper[1][4];
-        fprintf(b->md, "%s: %.2fx against %.1fx, %s%s. ", scenes[s].name, ours, paper,
-                ours >= paper ? "met" : "missed by a factor ", ours >= paper ? "" : "");
-        if (ours < paper && ours > 0) fprintf(b->md, "(%.1f)", paper / ours);
+        if (ours >= paper) fprintf(b->md, "%s: %.2fx against %.1fx, met. ", scenes[s].name, ours, paper);
+        else fprintf(b->md, "%s: %.2fx against %.1fx, missed (%.1fx short). ", scenes[s].name, ours, paper, ours > 0 ? paper / ours : 0);
         bench_summary(b, "- Table 1, %s: uniform 73 x 73 / adaptive = %.2fx (paper %.1fx); the adaptive run's error: RMS %.2f %% of "
                          "the side at worst (max %.2f %%), %.2f %% at the last step.", scenes[s].name, ours, paper,
                       100 * sr[s].t1a->o.err[0].rms_worst, 100 * sr[s].t1a->o.err[0].max_worst, 100 * sr[s].t1a->o.err[0].rms_last);
@@ -501,4 +517,5 @@ void bench_scenes(bench *b, int full_sweep)
                    "uniform | uniform / adaptive |\n|---|---|---|---|---|---|\n");
     for (s = 0; s < 2; s++) headline(b, &scenes[s], sr[s].lists);
     fprintf(b->md, "\n");
+    for (s = 0; s < 2; s++) noise_floor(b, &scenes[s], &sr[s].lists[BENCH_PAPER]);
 }

@@ -173,7 +173,7 @@ void bench_consistency(bench *b)
                    "keeps mass per area.\n\n");
     consistency_hanging(b);
     consistency_draped(b, "fig6_cup.ini", "cup");
-    consistency_draped(b, "fig7_poles.ini", "poles");
+    if (b->more || b->tiny) consistency_draped(b, "fig7_poles.ini", "poles"); /* its consistent level 3: minutes, --more */
     fprintf(b->md, "\n");
 }
 
@@ -227,7 +227,7 @@ static void peer_hang(bench *b)
             bench_csv(b, "peer_hang", bench_integ_name(integ), cs, "free_edge_low_m", r->o.edge_low);
             bench_csv(b, "peer_hang", bench_integ_name(integ), cs, "stretch", r->o.stretch);
         }
-    for (integ = 0; integ < 2; integ++) {
+    for (integ = b->more || b->tiny ? 0 : 1; integ < 2; integ++) { /* forward Euler adaptive: a minute of CPU, --more */
         bench_rec *r = peer_run(b, "peer_hang.ini", 0, integ, 1);
         double w = r->o.sim_time > 0 ? r->t / r->o.sim_time : 0;
         char st[400];
@@ -271,7 +271,7 @@ static void peer_poles(bench *b)
             bench_rec *r;
             double w;
             char st[400], cs[16];
-            if (integ == BENCH_EXPLICIT && n >= 37 && !(b->more && n == 73)) continue; /* forward Euler at N >= 37: minutes, and the hang table shows its cost */
+            if (integ == BENCH_EXPLICIT && (n >= 37 || n == 0) && !b->more && !b->tiny) continue; /* forward Euler at N >= 37: minutes, and the hang table shows its cost */
             r = peer_run(b, "peer_poles.ini", n, integ, 0);
             w = r->o.sim_time > 0 ? r->t / r->o.sim_time : 0;
             snprintf(cs, sizeof cs, n ? "N%d" : "adaptive10", n);

@@ -221,6 +221,19 @@ static ashs_result bs_load(const char *path, const char *drop, ashs_scene **sc, 
     return r;
 }
 
+/* ash_step reports DIVERGED only for non-finite values: a sheet whose explicit integration has
+   gone unstable can grow without bound and stay finite. Such a run is a failure too. */
+static void bs_check_blow_up(bench_sim_out *o)
+{
+    double limit = 1000 * o->side, far = o->err[0].max_worst > o->err[1].max_worst ? o->err[0].max_worst : o->err[1].max_worst;
+    char what[160];
+    if (o->status != BENCH_OK) return;
+    if (fabs(o->min_z) < limit && o->extent_x < limit && o->extent_y < limit && fabs(o->mean_z) < limit && far < 1000) return;
+    snprintf(what, sizeof what, "the sheet blew up, still finite so ash_step reported no DIVERGED (extent %.3g m, lowest z %.3g m)",
+             o->extent_x > o->extent_y ? o->extent_x : o->extent_y, o->min_z);
+    bs_fail(o, BENCH_FAILED, what, NULL);
+}
+
 static int bs_run(const bench_sim_in *in, bench_sim_out *o)
 {
     ashs_scene *sc = NULL;
@@ -266,6 +279,7 @@ static int bs_run(const bench_sim_in *in, bench_sim_out *o)
     o->substeps = st.substeps_sum; o->spring_evals = st.spring_evals_sum;
     o->sim_time = ash_time(w.sheet);
     bs_final_measures(w.sheet, in, o);
+    bs_check_blow_up(o);
     ashs_world_free(&w);
     ashs_free(sc);
     return o->status;
