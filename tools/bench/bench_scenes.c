@@ -201,8 +201,8 @@ static void plot(bench *b, const scene_def *sd, rec_list lists[2])
     if (!gp) return;
     fprintf(gp, "set terminal pngcairo size 960,640 font ',10' noenhanced\nset output 'sweep_%s.png'\nset logscale xy\nset grid\n"
                 "set xrange [%g:%g]\n"
-                "set title \"%s: %s time in ash_step against error (RMS distance / side, worst step); "
-                "the reference (error 0) drawn at %g %%\"\n"
+                "set title \"%s: %s time in ash_step against error\\n(RMS distance / side, worst step; "
+                "the reference, error 0, drawn at %g %%)\"\n"
                 "set xlabel 'error (%% of the sheet side)'\nset ylabel '%s s in ash_step (median)'\nset key outside right top\n"
                 "set arrow 1 from 1, graph 0 to 1, graph 1 nohead dt 3 lc rgb '#777777'\n"
                 "set arrow 2 from 2, graph 0 to 2, graph 1 nohead dt 3 lc rgb '#777777'\nplot ",
