@@ -108,7 +108,7 @@ int bench_open(bench *b)
     fprintf(b->runs_csv, "label,scene,kind,level,rule,integrator,accumulation,S,dS,max_level,steps,status,runs,wall_s,cpu_s,"
                          "collision_s,dynamics_s,backup_s,refinement_s,total_s,active_last,active_max,rms_last,max_last,rms_worst,"
                          "max_worst,fine_steps,fine_rms_worst,fine_max_worst,crease_last_deg,edge_low_m,edge_width_m,min_z_m,"
-                         "extent_x_m,energy_pot_J,mass_kg,stretch,message\n");
+                         "extent_x_m,energy_pot_J,mass_kg,stretch,substeps,spring_evals,message\n");
     printf("bench: %s, commit %s, writing into %s%s\n", b->cpu, b->commit, b->out, b->tiny ? " (tiny)" : "");
     return 0;
 }
@@ -213,7 +213,7 @@ static void runs_row(bench *b, const bench_rec *r)
     snprintf(msg, sizeof msg, "%s", o->message);
     for (k = 0; msg[k]; k++) if (msg[k] == ',' || msg[k] == '"' || msg[k] == '\n') msg[k] = ';';
     fprintf(b->runs_csv, "%s,%s,%s,%d,%s,%s,%s,%g,%g,%d,%d,%s,%d,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%d,%d,%.6g,%.6g,%.6g,%.6g,%d,"
-                         "%.6g,%.6g,%.4g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%s\n",
+                         "%.6g,%.6g,%.4g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%lld,%lld,%s\n",
             r->label, c->scene, c->level >= 0 ? "uniform" : "adaptive", c->level >= 0 ? c->level : c->max_level,
             bench_rule_name(c->rule), bench_integ_name(c->integ), bench_accum_name(c->accum), c->level >= 0 ? 0 : c->S,
             c->level >= 0 ? 0 : c->dS, c->level >= 0 ? c->level : c->max_level, o->steps,
@@ -221,7 +221,7 @@ static void runs_row(bench *b, const bench_rec *r)
             o->collision, o->dynamics, o->backup, o->refinement, o->total, o->active_last, o->active_max, o->err[0].rms_last,
             o->err[0].max_last, o->err[0].rms_worst, o->err[0].max_worst, o->err[1].steps, o->err[1].rms_worst,
             o->err[1].max_worst, o->crease_last, o->edge_low, o->edge_width, o->min_z, o->extent_x, o->energy_pot, o->mass,
-            o->stretch, msg);
+            o->stretch, o->substeps, o->spring_evals, msg);
     fflush(b->runs_csv);
 }
 

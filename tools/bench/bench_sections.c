@@ -200,7 +200,7 @@ static bench_rec *peer_run(bench *b, const char *file, int n, int integ, int han
 static void peer_hang(bench *b)
 {
     int k, integ, last = b->tiny ? 1 : 4;
-    double best73 = 0, adapt = 0;
+    double best73 = 0, adapt = 0, stretch73 = 0, adapt_stretch = 0;
     fprintf(b->md, "### \"hang\"\n\nexamples/peer_hang.ini: exactly PEER_SCENES.md's scene 1 (1 m, N x N, 1 kg, k = 1000 N/m, "
                    "c = 0.1 N s/m, both shear diagonals, edge x = 0 pinned, 2 s; 1/60 s steps, each split into the smallest "
                    "stable number of sub-steps). *Time / sim s*: seconds in ash_step per simulated second, thread CPU (wall in brackets). *Free edge "
@@ -219,7 +219,7 @@ static void peer_hang(bench *b)
                 fprintf(b->md, "| %d | %s | %s | %.3f | | | |\n", peer_n[k], bench_integ_name(integ), bench_status_text(r, st, sizeof st), taichi[k]);
                 continue;
             }
-            if (k == 3 && (best73 == 0 || w < best73)) best73 = w;
+            if (k == 3 && (best73 == 0 || w < best73)) { best73 = w; stretch73 = r->o.stretch; }
             fprintf(b->md, "| %d | %s | %.3f (%.3f) | %.3f | %.2fx | %.3f | %.2f %% |\n", peer_n[k], bench_integ_name(integ), w,
                     r->wall / r->o.sim_time, taichi[k], taichi[k] / w, r->o.edge_low, 100 * r->o.stretch);
             snprintf(cs, sizeof cs, "N%d", peer_n[k]);
@@ -232,7 +232,7 @@ static void peer_hang(bench *b)
         double w = r->o.sim_time > 0 ? r->t / r->o.sim_time : 0;
         char st[400];
         if (r->o.status != BENCH_OK) { fprintf(b->md, "| adaptive from 10 | %s | %s |||||\n", bench_integ_name(integ), bench_status_text(r, st, sizeof st)); continue; }
-        if (adapt == 0 || w < adapt) adapt = w;
+        if (adapt == 0 || w < adapt) { adapt = w; adapt_stretch = r->o.stretch; }
         fprintf(b->md, "| adaptive from 10 (S 25, dS 15, L%d; %d active at the end) | %s | %.3f (%.3f) | | | %.3f | %.2f %% |\n",
                 r->cfg.max_level, r->o.active_last, bench_integ_name(integ), w, r->wall / r->o.sim_time, r->o.edge_low, 100 * r->o.stretch);
         bench_csv(b, "peer_hang", bench_integ_name(integ), "adaptive10", "time_per_sim_s", w);
@@ -241,9 +241,15 @@ static void peer_hang(bench *b)
                   best73, best73 > 0 ? 3.8 / best73 : 0, adapt);
     if (!b->tiny) {
         fprintf(b->md, "\nTarget: N = 73 at least 5x faster than Taichi's 3.8 s (0.76 s per simulated second or less): %s "
-                       "(best %.3f s, %.2fx Taichi). Adaptive faster still: %s (%.3f s).\n",
+                       "(best %.3f s, %.2fx Taichi). Adaptive faster still: %s (%.3f s)%s.\n",
                 best73 > 0 && best73 <= 0.76 ? "met" : "missed", best73, best73 > 0 ? 3.8 / best73 : 0,
-                adapt > 0 && best73 > 0 && adapt < best73 ? "met" : "missed", adapt);
+                adapt > 0 && best73 > 0 && adapt < best73 ? "met on time" : "missed", adapt,
+                adapt_stretch > 2 * stretch73 + 0.01 ? ", but it is not the same sheet: see the closing section" : "");
+        if (adapt > 0 && adapt_stretch > 2 * stretch73 + 0.01)
+            bench_note(b, "- **Peer hang, adaptive**: %.3f s per simulated second, but its largest stretch is %.0f %% against %.1f %% "
+                          "at uniform N = 73: under the paper's rule a refined particle keeps the level-0 mass (1/100 kg, not "
+                          "1/5329 kg), so the refined sheet is far heavier than the peers' 1 kg sheet and its springs (2^l k) "
+                          "cannot carry it. The consistent rule keeps mass per area.", adapt, 100 * adapt_stretch, 100 * stretch73);
         if (!(best73 > 0 && best73 <= 0.76))
             bench_note(b, "- **Peer hang, N = 73**: %.3f s (thread CPU) per simulated second at best against the 0.76 s target (%.1fx "
                           "over; Taichi 3.8 s). With k = 1000 N/m on 1/73^2 kg particles the stable sub-step is tiny (the "
