@@ -3,7 +3,7 @@ set output 'sweep_poles.png'
 set logscale xy
 set grid
 set xrange [0.005:70.7523]
-set title "poles: CPU time in ash_step against error (RMS distance / side, worst step); the reference (error 0) drawn at 0.01 %"
+set title "poles: CPU time in ash_step against error\n(RMS distance / side, worst step; the reference, error 0, drawn at 0.01 %)"
 set xlabel 'error (% of the sheet side)'
 set ylabel 'thread CPU s in ash_step (median)'
 set key outside right top
