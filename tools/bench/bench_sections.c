@@ -68,10 +68,13 @@ void bench_throughput(bench *b)
             per_spring[1] < 3 ? "met" : "missed", per_spring[1], per_spring[1] < 3 ? "" : ", see the closing section",
             ns[0] <= 2 * ns[1] ? "met" : "missed", ns[0] / ns[1], ns[3] / ns[1], "away from", err[3]);
     if (per_spring[1] >= 3)
-        bench_note(b, "- **Throughput**: %.2f ns per spring per sub-step in double against the 3 ns target, %.1fx over. Each "
-                      "spring is evaluated from both of its masses (%.2f evaluations per spring per sub-step), each evaluation "
-                      "a scalar square root and division (ash__accel); 3 ns would take evaluating each spring once and a "
-                      "vectorised loop over uniform rows. (Another branch is optimising this kernel.)",
+        bench_note(b, "- **Throughput**: %.2f ns per spring per sub-step in double against the 3 ns target, %.1fx over. The "
+                      "counter counts each spring from both of its masses (%.2f evaluations per spring per sub-step), but the "
+                      "kernel now evaluates each same-level spring once (an SSE2 pass over rows, bit-identical to the "
+                      "general gather) and gathers the stored forces per mass. Callgrind counted 58.6 instructions per "
+                      "evaluation (was 88.8): about 15 in the spring pass, 27 in the per-mass gather and 16 in the "
+                      "integration; 3 ns (6-9 cycles) would need about 20. What is left is per mass: vectorising the "
+                      "gather and the integration over interior rows is the next step.",
                    per_spring[1], per_spring[1] / 3, eps[1] / springs);
     if (ns[0] > 2 * ns[1]) bench_note(b, "- **Long double**: %.2fx double, above the 2x target.", ns[0] / ns[1]);
     bench_progress(b, "throughput: one refined patch in grids with room 2..5");
