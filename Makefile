@@ -19,6 +19,9 @@ CXXFLAGS += -std=c++11 $(WARN) -ffp-contract=off -I.
 LDLIBS  = -lm
 
 TEST_SRC = $(wildcard tests/test_*.c)
+# the determinism programs, one per accumulation type (rules below; defined here because
+# check-build's prerequisites are expanded when it is read)
+DET_BINS = $(BUILD)/det_scenes_0 $(BUILD)/det_scenes_1 $(BUILD)/det_scenes_2 $(BUILD)/det_scenes_3
 TEST_OBJ = $(patsubst tests/%.c,$(BUILD)/%.o,$(TEST_SRC))
 
 .PHONY: all test deps check-build figures figures-run bench bench-implicit install uninstall clean fuzz
@@ -166,7 +169,6 @@ $(BUILD)/bench_coarsen: tools/bench/bench_coarsen.c adaptive_sheet.h tools/ash_s
 # -ffp-contract=off, no -ffast-math) on x86-64. After an intended change of the physics:
 #     make determinism-hashes
 # rewrites the table (commit it and say why).
-DET_BINS = $(BUILD)/det_scenes_0 $(BUILD)/det_scenes_1 $(BUILD)/det_scenes_2 $(BUILD)/det_scenes_3
 $(BUILD)/det_scenes_%: tests/determinism_scenes.c adaptive_sheet.h tools/ash_scene.h | $(BUILD)
 	$(CC) $(CFLAGS) -DASH_ACCUM=$* -DASH_USE_CCD $< -o $@ -linih -lccd $(LDLIBS)
 .PHONY: determinism-hashes
