@@ -380,8 +380,10 @@ static void sweep_rule(bench *b, const scene_def *sd, int rule, scene_runs *sr, 
     {
         bench_cfg c = adaptive_cfg(sd, rule, 25, 15, top, steps);
         add(l, bench_run(b, &c, NULL, ref, f, NULL), 0);
+        /* implicit on a refined paper-rule sheet is GMRES on a non-symmetric matrix: about 5 s per
+           step on the poles (4000 points), so the poles run it only with --more */
         c.integ = BENCH_IMPLICIT;
-        add(l, bench_run(b, &c, NULL, ref, f, NULL), 0);
+        if (cup || rule == BENCH_CONSISTENT) add(l, bench_run(b, &c, NULL, ref, f, NULL), 0);
         if (rule == BENCH_PAPER) {
             c.integ = BENCH_SYMPLECTIC;
             add(l, bench_run(b, &c, NULL, ref, f, NULL), 0);
