@@ -108,7 +108,7 @@ FUZZ_CFLAGS_scene = -DASH_USE_CCD
 FUZZ_LIBS_scene = -linih -lccd $(LDLIBS)
 FUZZ_CFLAGS_obj = -DASH_USE_CCD
 FUZZ_LIBS_obj = -linih -lccd $(LDLIBS)
-FUZZ_DEPS = adaptive_sheet.h tools/ash_scene.h tests/fuzz/fuzz_main.h
+FUZZ_DEPS = adaptive_sheet.h tools/ash_scene.h tests/fuzz/fuzz_main.h tests/fuzz/fuzz_check.h
 # gcc's -fsanitize=undefined leaves out float-cast-overflow, which clang's includes: added, so
 # that what libFuzzer found replays here too.
 FUZZ_SAN = $(SAN) -fsanitize=float-cast-overflow

@@ -1754,11 +1754,27 @@ static ashs_result ashs__read_file(const char *path, size_t limit, char **out, s
     return n > limit ? ASHS_ERR_LIMIT : ASHS_OK;
 }
 
+/* Reads the OBJ text in buf (NUL-terminated, modified in place) line by line into f, then
+   closes the last part. The file reader and the OBJ fuzz harness share it. */
+static ashs_result ashs__obj_text(ashs__objfile *f, char *buf)
+{
+    ashs_result r = ASHS_OK;
+    char *line;
+    for (line = buf; r == ASHS_OK && line && *line;) {
+        char *nl = strchr(line, '\n');
+        if (nl) *nl = '\0';
+        f->line++;
+        r = ashs__obj_line(f, line);
+        line = nl ? nl + 1 : NULL;
+    }
+    return r == ASHS_OK ? ashs__obj_flush(f) : r;
+}
+
 /* Loads an [obj]: one part per o/g group that has faces, points scaled. */
 static ashs_result ashs__load_obj(ashs__ctx *cx, ashs_object *o, const char *path)
 {
     ashs__objfile f;
-    char *buf, *line;
+    char *buf;
     size_t size;
     ashs_result r = ashs__read_file(path, 16u << 20, &buf, &size);
     memset(&f, 0, sizeof f);
@@ -1766,14 +1782,7 @@ static ashs_result ashs__load_obj(ashs__ctx *cx, ashs_object *o, const char *pat
     if (r == ASHS_ERR_IO) { ASHS_FREE(buf); return ashs__fail(cx->err, r, cx->doc->file, o->line, 0, "[obj] cannot read '%s'", path); }
     if (r != ASHS_OK) { ASHS_FREE(buf); return ashs__fail(cx->err, r, cx->doc->file, o->line, 0, "[obj] '%s' is larger than 16 MiB or memory ran out", path); }
     if (memchr(buf, '\0', size)) { ASHS_FREE(buf); return ashs__fail(cx->err, ASHS_ERR_LIMIT, path, 0, 0, "a NUL byte: not an OBJ text file"); }
-    for (line = buf; r == ASHS_OK && line && *line;) {
-        char *nl = strchr(line, '\n');
-        if (nl) *nl = '\0';
-        f.line++;
-        r = ashs__obj_line(&f, line);
-        line = nl ? nl + 1 : NULL;
-    }
-    if (r == ASHS_OK) r = ashs__obj_flush(&f);
+    r = ashs__obj_text(&f, buf);
     if (r == ASHS_OK && o->part_count == 0) r = ashs__fail(cx->err, ASHS_ERR_MISSING, path, 0, 0, "no faces: an [obj] needs convex parts made of faces");
     ASHS_FREE(buf); ASHS_FREE(f.v); ASHS_FREE(f.tri); ASHS_FREE(f.map);
     return r;

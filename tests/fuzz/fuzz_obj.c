@@ -15,6 +15,7 @@
 #include "adaptive_sheet.h"
 #define ASHS_IMPLEMENTATION
 #include "tools/ash_scene.h"
+#include "tests/fuzz/fuzz_check.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -22,7 +23,6 @@
 /* Bodies with more are only read: one input must run in well under a second. */
 enum { FZ_MAX_PARTS = 16, FZ_MAX_POINTS = 256, FZ_STEPS = 2 };
 
-static void fz_check(int ok) { if (!ok) abort(); }
 
 static void fz_free_parts(ashs_object *o)
 {
@@ -40,18 +40,10 @@ static void fz_free_parts(ashs_object *o)
 static ashs_result fz_read_obj(char *buf, ashs_object *o, ashs_error *err)
 {
     ashs__objfile f;
-    ashs_result r = ASHS_OK;
-    char *line;
+    ashs_result r;
     memset(&f, 0, sizeof f);
     f.path = "fuzz.obj"; f.o = o; f.err = err;
-    for (line = buf; r == ASHS_OK && line && *line;) {
-        char *nl = strchr(line, '\n');
-        if (nl) *nl = '\0';
-        f.line++;
-        r = ashs__obj_line(&f, line);
-        line = nl ? nl + 1 : NULL;
-    }
-    if (r == ASHS_OK) r = ashs__obj_flush(&f);
+    r = ashs__obj_text(&f, buf);
     ASHS_FREE(f.v); ASHS_FREE(f.tri); ASHS_FREE(f.map);
     return r;
 }
@@ -65,17 +57,6 @@ static void fz_check_parts(const ashs_object *o)
         fz_check(part->point_count <= 3 * part->face_count);
         for (k = 0; k < 3 * part->point_count; k++) fz_check(part->points[k] - part->points[k] == 0);
         for (k = 0; k < 3 * part->face_count; k++) fz_check(part->faces[k] < (uint32_t)part->point_count);
-    }
-}
-
-static void fz_check_finite(ash_sheet *s)
-{
-    ash_view v = ash_get_view(s);
-    int k;
-    for (k = 0; k < v.count; k++) {
-        int i = v.index[k];
-        double sum = v.x[i] + v.y[i] + v.z[i] + v.vx[i] + v.vy[i] + v.vz[i];
-        fz_check(sum == sum && sum - sum == 0);
     }
 }
 

@@ -15,6 +15,7 @@
 #include "adaptive_sheet.h"
 #define ASHS_IMPLEMENTATION
 #include "tools/ash_scene.h"
+#include "tests/fuzz/fuzz_check.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -23,7 +24,6 @@
 enum { FZ_MAX_N = 12, FZ_MAX_LEVEL = 2, FZ_MAX_ROOM = 3, FZ_MAX_SUBSTEPS = 40, FZ_MAX_SHAPES = 32,
        FZ_MAX_CLAMPED = 200, FZ_MAX_SETS = 4, FZ_STEPS = 2, FZ_MAX_WORK = 8000 };
 
-static void fz_check(int ok) { if (!ok) abort(); }
 
 static int fz_lines(const uint8_t *data, size_t size)
 {
@@ -113,17 +113,6 @@ static int fz_cheap(const ashs_scene *sc)
         shapes += o->type == ASHS_CUP ? o->slabs + 4 : o->type == ASHS_POLES ? o->list_count / 2 : o->type == ASHS_OBJ ? o->part_count : 1;
     }
     return shapes <= FZ_MAX_SHAPES && fz_clamped(sc) <= FZ_MAX_CLAMPED;
-}
-
-static void fz_check_finite(ash_sheet *s)
-{
-    ash_view v = ash_get_view(s);
-    int k;
-    for (k = 0; k < v.count; k++) {
-        int i = v.index[k];
-        double sum = v.x[i] + v.y[i] + v.z[i] + v.vx[i] + v.vy[i] + v.vz[i];
-        fz_check(sum == sum && sum - sum == 0);
-    }
 }
 
 /* Point sub-steps of one step, roughly: active points x level-0 sub-steps x 2^finest level
