@@ -104,6 +104,15 @@
      hysteresis in angle, coarsen_steps the hysteresis in time. Thrash guard: a patch refined
      again within coarsen_steps steps of its removal counts a thrash cycle (ash_stats), and its
      window doubles (at most 2^8 times), so a cycle cannot repeat at the same rate.
+     Look-ahead. Calm is not enough where a crease is on its way: a sheet draping into a cup
+     or over a pole is flat at a patch for coarsen_steps steps and folds there a few steps
+     after the patch has gone. So a calm patch is removed only if it would also pass the split
+     test (S + l dS, not U) with every active mass carried on at its velocity for
+     coarsen_lookahead steps. Uniform motion and gravity do not bend the sheet, so this
+     extrapolates the bending under way. Measured with look-ahead 0, 10 (default), thrash
+     cycles: fig6_cup 17, 0 (paper rule, coarsen on); fig7_poles 39, 0 (consistent rule);
+     crease_lift 76, 0 (paper rule) and 0, 0 (consistent rule). Longer look-aheads keep more
+     patches: at 30, crease_lift (consistent) still has 255 of its 257 points at the end.
      What is kept. The remaining masses keep their positions, so the surface moves only at the
      removed points, to the interpolation of the coarse ones; a patch whose removal would move
      it more than sin(U + l dS) min(hx, hy) / 2^l is kept. Linear momentum is conserved: what
@@ -290,6 +299,9 @@ typedef struct ash_desc {
                                    0 <= U < split_angle (so U + l dS < S + l dS)     (10)     */
     int coarsen_steps;          /* with coarsen on: consecutive flat steps before a patch is
                                    removed, 1..65535 (the hysteresis window)          (30)     */
+    int coarsen_lookahead;      /* with coarsen on: a patch goes only if, carried on at its
+                                   velocities for this many steps, it would still be below
+                                   the split tolerance; 0..65535, 0: no look-ahead    (10)     */
     ash_rule rule;              /*                                                 (PAPER)  */
     ash_integrator integrator;  /*                                          (EXPLICIT_EULER) */
     int check_stability;        /* 1: refuse a step above the explicit bound       (1)      */
@@ -3715,10 +3727,32 @@ static double ash__total_energy(const ash_sheet *s)
     return ke + pe + ee;
 }
 
+/* The look-ahead (THE MODEL, Coarsening): every active mass carried on at its velocity for
+   coarsen_lookahead steps, written into the other buffer. Between steps that buffer is free:
+   the next sub-step writes every active point of it before anything reads it. */
+static const ash__buf *ash__lookahead(ash_sheet *s)
+{
+    ash__grid *g = &s->g;
+    const ash__buf *a = &g->buf[s->cur];
+    ash__buf *b = &g->buf[s->cur ^ 1];
+    double tau = s->desc.coarsen_lookahead * s->desc.time_step;
+    int k, n = s->level_start[ASH_MAX_LEVEL + 1];
+    for (k = 0; k < n; k++) {
+        size_t i = (size_t)g->active[k];
+        b->x[i] = a->x[i] + tau * a->vx[i];
+        b->y[i] = a->y[i] + tau * a->vy[i];
+        b->z[i] = a->z[i] + tau * a->vz[i];
+        b->vx[i] = a->vx[i]; b->vy[i] = a->vy[i]; b->vz[i] = a->vz[i];
+    }
+    return b;
+}
+
 /* Removes the patch of candidate p if it is still a flat leaf (earlier removals in this pass
-   change its neighbourhood), nothing needs it and the surface stays put; its removed points
-   are appended to g.work2. */
-static int ash__try_coarsen(ash_sheet *s, size_t p, const double *ct, int *nremoved, double *move)
+   change its neighbourhood), would still pass the split test after the look-ahead (ahead:
+   NULL without one), nothing needs it and the surface stays put; its removed points are
+   appended to g.work2. */
+static int ash__try_coarsen(ash_sheet *s, size_t p, const double *ct, const ash__buf *ahead,
+                            int *nremoved, double *move)
 {
     ash__grid *g = &s->g;
     const ash__buf *b = &g->buf[s->cur];
@@ -3728,6 +3762,7 @@ static int ash__try_coarsen(ash_sheet *s, size_t p, const double *ct, int *nremo
     if (tol > 90.0) tol = 90.0;
     maxmove = sin(tol * ASH__PI / 180.0) * (s->hx < s->hy ? s->hx : s->hy) * ldexp(1.0, -lev);
     if (!ash__patch_of(s, p, lev, &pt) || !ash__patch_flat(s, b, p, lev, ct)) return 0;
+    if (ahead && !ash__patch_flat(s, ahead, p, lev, s->cos_tol)) return 0;
     if ((g->flags[p] & ASH__FLAG_CLAMPED) || ash__patch_touches(s, b, p, lev) ||
         ash__patch_near_feature(s, b, p, lev))
         return 0;
@@ -3746,6 +3781,7 @@ static double ash__now(const ash_sheet *s);
 static void ash__coarsen(ash_sheet *s)
 {
     double t0 = ash__now(s), ct[ASH_MAX_LEVEL + 1], p0[3], e0 = 0, worst = 0;
+    const ash__buf *ahead = NULL;
     int l, k, ncand, nremoved = 0, removed = 0;
     for (l = 0; l <= ASH_MAX_LEVEL; l++) {
         double tol = s->desc.unsplit_angle + l * s->desc.split_angle_step;
@@ -3756,10 +3792,11 @@ static void ash__coarsen(ash_sheet *s)
         e0 = ash__total_energy(s);
         ash_momentum(s, p0);
         ash__save_masses(s);
+        if (s->desc.coarsen_lookahead > 0) ahead = ash__lookahead(s);
     }
     for (k = 0; k < ncand; k++) {
         double move = 0;
-        if (!ash__try_coarsen(s, (size_t)s->g.work[k], ct, &nremoved, &move)) continue;
+        if (!ash__try_coarsen(s, (size_t)s->g.work[k], ct, ahead, &nremoved, &move)) continue;
         removed++;
         if (move > worst) worst = move;
     }
@@ -5294,6 +5331,7 @@ ASHDEF ash_desc ash_desc_default(void)
     d.coarsen = 0;
     d.unsplit_angle = 10.0;
     d.coarsen_steps = 30;
+    d.coarsen_lookahead = 10;
     d.rule = ASH_RULE_PAPER;
     d.integrator = ASH_EXPLICIT_EULER;
     d.check_stability = 1;
@@ -5387,6 +5425,8 @@ static ash_result ash__validate_desc(const ash_desc *d, char *err, size_t errn)
                    "desc: unsplit_angle must be in [0, split_angle = %g) degrees (got %g)", d->split_angle, d->unsplit_angle);
         ASH__CHECK(d->coarsen_steps >= 1 && d->coarsen_steps <= 65535, ASH_ERR_RANGE,
                    "desc: coarsen_steps must be in 1..65535 (got %d)", d->coarsen_steps);
+        ASH__CHECK(d->coarsen_lookahead >= 0 && d->coarsen_lookahead <= 65535, ASH_ERR_RANGE,
+                   "desc: coarsen_lookahead must be in 0..65535 (got %d)", d->coarsen_lookahead);
     }
     ASH__CHECK((int)d->rule == ASH_RULE_PAPER || (int)d->rule == ASH_RULE_CONSISTENT, ASH_ERR_RANGE, "desc: unknown rule %d", (int)d->rule);
     ASH__CHECK((int)d->integrator >= 0 && (int)d->integrator <= 2, ASH_ERR_RANGE, "desc: unknown integrator %d", (int)d->integrator);

@@ -311,6 +311,28 @@ static void override_errors_leave_the_scene_alone(tester *t)
     ashs_free(sc);
 }
 
+/* Overrides given together are validated once: their order does not matter, and a set with
+   one bad member changes nothing (fig7_poles under the consistent rule needs the automatic
+   sub-step count: "rule" alone is refused at the file's 10 sub-steps). */
+static void overrides_together_in_any_order_all_or_nothing(tester *t)
+{
+    ashs_scene *sc = load_example(t, "fig7_poles.ini");
+    const char *good[2] = {"adaptivity.rule=consistent", "solver.substeps=0"};
+    const char *bad[3] = {"sheet.nx=12", "adaptivity.coarsen=true", "adaptivity.coarsen_lookahead=-1"};
+    const char *twice[2] = {"sheet.nx=7", "sheet.nx = 9"};
+    CHECK(t, sc != NULL);
+    CHECK(t, ashs_set_arg(sc, good[0]) == ASHS_ERR_RANGE && sc->desc.rule == ASH_RULE_PAPER); /* alone: refused */
+    CHECK(t, ashs_set_args(sc, bad, 3) == ASHS_ERR_RANGE);
+    CHECK_MSG(t, strstr(ashs_last_error(sc), "coarsen_lookahead") != NULL, "%s", ashs_last_error(sc));
+    CHECK(t, sc->desc.nx == 10 && sc->desc.coarsen == 0 && sc->desc.coarsen_lookahead == 10); /* nothing kept */
+    CHECK_MSG(t, ashs_set_args(sc, good, 2) == ASHS_OK, "%s", ashs_last_error(sc));
+    CHECK(t, sc->desc.rule == ASH_RULE_CONSISTENT && sc->desc.substeps == 0);
+    CHECK_MSG(t, ashs_set_args(sc, twice, 2) == ASHS_OK && sc->desc.nx == 9, "%s", ashs_last_error(sc)); /* the last wins */
+    CHECK(t, ashs_set_args(sc, bad + 2, 1) == ASHS_ERR_RANGE && sc->desc.nx == 9);
+    CHECK(t, ashs_set_args(sc, NULL, 0) == ASHS_OK && ashs_set_args(sc, NULL, 1) == ASHS_ERR_NULL);
+    ashs_free(sc);
+}
+
 /* ---- only what is used is built ---- */
 
 static void no_obstacles_no_collision_tests(tester *t)
@@ -598,6 +620,7 @@ int main(int argc, char **argv)
     run_test(&t, "file_errors", file_errors);
     run_test(&t, "override_changes_the_run", override_changes_the_run);
     run_test(&t, "override_errors_leave_the_scene_alone", override_errors_leave_the_scene_alone);
+    run_test(&t, "overrides_together_in_any_order_all_or_nothing", overrides_together_in_any_order_all_or_nothing);
     run_test(&t, "no_obstacles_no_collision_tests", no_obstacles_no_collision_tests);
     run_test(&t, "implicit_scene_steps", implicit_scene_steps);
     run_test(&t, "no_rendering_no_renderer", no_rendering_no_renderer);

@@ -210,6 +210,62 @@ static void a_patch_refined_again_inside_its_window_is_a_thrash_cycle(void)
     ash_destroy(s);
 }
 
+/* A floating flat sheet with a refined middle stays calm until, one step before its window is
+   full, it is set folding along its middle line u = 1/2: each half turns as a rigid body at
+   4 rad/s (v_z = 4 |u - 1/2| m/s), so no spring resists. The patches are still flat when their
+   window fills (the fold is 3.8 deg on the coarse lattice then), and the coarse lattice passes
+   the split angle S = 25 deg about 6 steps later. Without the look-ahead the patches go and
+   come back (thrash cycles); with the default look-ahead the fold is seen coming and they
+   stay. Returns the thrash cycles. */
+static int64_t thrash_of_a_rising_middle(int lookahead, int *removed_while_rising)
+{
+    ash_desc d = ash_desc_default();
+    ash_sheet *s;
+    ash_view v;
+    int k, m;
+    int64_t thrash;
+    d.gravity[2] = 0;
+    d.rule = ASH_RULE_CONSISTENT;
+    d.coarsen = 1;
+    d.coarsen_steps = 10;
+    d.coarsen_lookahead = lookahead;
+    if (ash_create(&d, &s) != ASH_OK) return -1;
+    if (ash_refine_region(s, 0.4, 0.4, 0.6, 0.6, 1) != ASH_OK) { ash_destroy(s); return -1; }
+    for (k = 0; k < d.coarsen_steps - 1; k++)
+        if (ash_step(s) != ASH_OK || ash_get_stats(s).coarsenings_sum != 0) { ash_destroy(s); return -1; }
+    v = ash_get_view(s);
+    for (m = 0; m < v.count; m++) {
+        double u, w, pos[3], vel[3];
+        int i = v.index[m];
+        ash_view_uv(&v, m, &u, &w);
+        pos[0] = v.x[i]; pos[1] = v.y[i]; pos[2] = v.z[i];
+        vel[0] = vel[1] = 0;
+        vel[2] = 4.0 * fabs(u - 0.5);
+        ash_set_point(s, m, pos, vel);
+        v = ash_get_view(s);
+    }
+    *removed_while_rising = 0;
+    for (k = 0; k < 2 * d.coarsen_steps; k++) {
+        if (ash_step(s) != ASH_OK) { ash_destroy(s); return -1; }
+        if (k < 3) *removed_while_rising += (int)ash_get_stats(s).coarsenings;
+    }
+    thrash = ash_get_stats(s).thrash_cycles_sum;
+    test_note("look-ahead %d steps: %d patches removed in the 3 steps after the kick, %lld thrash cycles, "
+              "largest crease %.1f deg, finest level %d", lookahead, *removed_while_rising, (long long)thrash,
+              ash_max_crease_angle(s), ash_get_stats(s).finest_level);
+    ash_destroy(s);
+    return thrash;
+}
+
+static void a_fold_on_its_way_is_seen_before_the_patch_goes(void)
+{
+    int gone0 = 0, gone10 = 0;
+    int64_t without = thrash_of_a_rising_middle(0, &gone0), with = thrash_of_a_rising_middle(10, &gone10);
+    ENSURE(without >= 0 && with >= 0);
+    ENSURE(gone0 > 0 && without > 0); /* the scene thrashes when nothing looks ahead */
+    ENSURE(gone10 == 0 && with == 0);
+}
+
 /* A clamp keeps its patch: the refined corner round a clamped mass stays. */
 static void a_clamped_centre_is_never_coarsened(void)
 {
@@ -326,16 +382,18 @@ static void off_by_default_leaves_the_stored_hash(void)
 
 static void bad_coarsening_parameters_are_refused(void)
 {
-    struct { int coarsen; double unsplit; int steps; ash_result want; const char *what; } cases[] = {
-        {2, 10, 30, ASH_ERR_RANGE, "coarsen = 2"},
-        {-1, 10, 30, ASH_ERR_RANGE, "coarsen = -1"},
-        {1, 0, 30, ASH_ERR_NOT_FINITE, "unsplit NaN"},
-        {1, 0, 30, ASH_ERR_NOT_FINITE, "unsplit +inf"},
-        {1, -1, 30, ASH_ERR_RANGE, "unsplit < 0"},
-        {1, 25, 30, ASH_ERR_RANGE, "unsplit = split_angle"},
-        {1, 40, 30, ASH_ERR_RANGE, "unsplit > split_angle"},
-        {1, 10, 0, ASH_ERR_RANGE, "coarsen_steps = 0"},
-        {1, 10, 65536, ASH_ERR_RANGE, "coarsen_steps = 65536"},
+    struct { int coarsen; double unsplit; int steps, ahead; ash_result want; const char *what; } cases[] = {
+        {2, 10, 30, 10, ASH_ERR_RANGE, "coarsen = 2"},
+        {-1, 10, 30, 10, ASH_ERR_RANGE, "coarsen = -1"},
+        {1, 0, 30, 10, ASH_ERR_NOT_FINITE, "unsplit NaN"},
+        {1, 0, 30, 10, ASH_ERR_NOT_FINITE, "unsplit +inf"},
+        {1, -1, 30, 10, ASH_ERR_RANGE, "unsplit < 0"},
+        {1, 25, 30, 10, ASH_ERR_RANGE, "unsplit = split_angle"},
+        {1, 40, 30, 10, ASH_ERR_RANGE, "unsplit > split_angle"},
+        {1, 10, 0, 10, ASH_ERR_RANGE, "coarsen_steps = 0"},
+        {1, 10, 65536, 10, ASH_ERR_RANGE, "coarsen_steps = 65536"},
+        {1, 10, 30, -1, ASH_ERR_RANGE, "coarsen_lookahead = -1"},
+        {1, 10, 30, 65536, ASH_ERR_RANGE, "coarsen_lookahead = 65536"},
     };
     size_t c;
     cases[2].unsplit = not_a_number();
@@ -347,6 +405,7 @@ static void bad_coarsening_parameters_are_refused(void)
         d.coarsen = cases[c].coarsen;
         d.unsplit_angle = cases[c].unsplit;
         d.coarsen_steps = cases[c].steps;
+        d.coarsen_lookahead = cases[c].ahead;
         r = ash_create(&d, &s);
         ENSURE_MSG(r == cases[c].want, "%s: got %d (%s), want %d", cases[c].what, (int)r, ash_result_string(r),
                    (int)cases[c].want);
@@ -355,7 +414,10 @@ static void bad_coarsening_parameters_are_refused(void)
     {   /* the edges that are allowed */
         ash_desc d = ash_desc_default();
         ash_sheet *s;
-        d.coarsen = 1; d.unsplit_angle = 0; d.coarsen_steps = 65535;
+        d.coarsen = 1; d.unsplit_angle = 0; d.coarsen_steps = 65535; d.coarsen_lookahead = 65535;
+        ENSURE_OK(ash_create(&d, &s));
+        ash_destroy(s);
+        d.coarsen_steps = 1; d.coarsen_lookahead = 0;
         ENSURE_OK(ash_create(&d, &s));
         ash_destroy(s);
     }
@@ -367,6 +429,7 @@ TEST_SUITE(coarsen)
     TEST(coarsening_conserves_momentum_and_keeps_the_surface);
     TEST(a_flat_sheet_coarsens_level_by_level_to_level_zero);
     TEST(a_patch_refined_again_inside_its_window_is_a_thrash_cycle);
+    TEST(a_fold_on_its_way_is_seen_before_the_patch_goes);
     TEST(a_clamped_centre_is_never_coarsened);
     TEST(a_patch_in_contact_is_never_coarsened);
     TEST(a_patch_near_a_refining_feature_is_never_coarsened);

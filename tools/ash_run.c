@@ -152,17 +152,15 @@ static ashs_scene *load_scene(const cli *c)
 {
     ashs_scene *sc;
     ashs_error err;
-    int k;
     if (ashs_load(c->scene, &sc, &err) != ASHS_OK) {
         fprintf(stderr, "ash_run: %s\n", err.text);
         return NULL;
     }
-    for (k = 0; k < c->nsets; k++)
-        if (ashs_set_arg(sc, c->sets[k]) != ASHS_OK) {
-            fprintf(stderr, "ash_run: %s\n", ashs_last_error(sc));
-            ashs_free(sc);
-            return NULL;
-        }
+    if (ashs_set_args(sc, c->sets, c->nsets) != ASHS_OK) { /* together: their order does not matter */
+        fprintf(stderr, "ash_run: %s\n", ashs_last_error(sc));
+        ashs_free(sc);
+        return NULL;
+    }
     return sc;
 }
 

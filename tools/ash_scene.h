@@ -62,7 +62,9 @@
                   0 = off (0 m); coarsen: remove refined patches that stay flat (false; see
                   adaptive_sheet.h, Coarsening); unsplit_angle: U, a patch is flat while its
                   angles are below U + l dS, 0 <= U < split_angle (10 deg); coarsen_steps:
-                  consecutive flat steps before a patch goes, 1..65535 (30)
+                  consecutive flat steps before a patch goes, 1..65535 (30);
+                  coarsen_lookahead: a patch goes only if, carried on at its velocities for
+                  this many steps, it would still pass the split test, 0..65535, 0 = off (10)
      [clamp]      i, j: a level-0 index, `last`, `all` or a range `a..b` (`0..last`); required.
                   path: none | line | circle (none); line: path_velocity (0 0 0 m/s); circle:
                   path_radius (m, required), path_frequency (1 Hz), path_normal (0 0 1); the
@@ -275,7 +277,7 @@ typedef struct ashs_sheet_cfg {
     double split_angle, split_angle_step;
     int max_level, initial_room, start_level;
     double feature_refinement;
-    int coarsen, coarsen_steps;
+    int coarsen, coarsen_steps, coarsen_lookahead;
     double unsplit_angle;
 } ashs_sheet_cfg;
 
@@ -359,6 +361,12 @@ ASHSDEF ashs_result ashs_set(ashs_scene *scene, const char *key, const char *val
 
 /* ashs_set from one "section.key=value" argument (as after --set). SYNTAX without '='. */
 ASHSDEF ashs_result ashs_set_arg(ashs_scene *scene, const char *assignment);
+
+/* Applies n "section.key=value" arguments together and validates the scene once, so their
+   order does not matter (a change that is only valid with another, such as a rule that needs
+   more sub-steps, can come first). All or nothing: on failure the scene is unchanged and
+   scene->error names the failing argument. n = 0 changes nothing. */
+ASHSDEF ashs_result ashs_set_args(ashs_scene *scene, const char *const *assignments, int n);
 
 /* The message of the last failed ashs_set ("" if none). */
 ASHSDEF const char *ashs_last_error(const ashs_scene *scene);
@@ -1135,6 +1143,7 @@ static const ashs__key ashs__adapt_keys[] = {
     ASHS__K("coarsen", ASHS__BOOL, 0, 1, 1, ashs__cfg, coarsen, 0, 0, NULL, NULL),
     ASHS__K("unsplit_angle", ASHS__REAL, 0, 1, 1, ashs__cfg, unsplit_angle, 0, 180, "deg", NULL),
     ASHS__K("coarsen_steps", ASHS__INT, 0, 1, 1, ashs__cfg, coarsen_steps, 1, 65535, NULL, NULL),
+    ASHS__K("coarsen_lookahead", ASHS__INT, 0, 1, 1, ashs__cfg, coarsen_lookahead, 0, 65535, NULL, NULL),
     ASHS__END};
 
 /* The path keys, shared by clamps and bodies (whose path is a member of another struct). */
@@ -1304,6 +1313,7 @@ static void ashs__scene_defaults(ashs_scene *sc)
     c->max_level = d.max_level; c->initial_room = d.initial_room; c->start_level = d.start_level;
     c->feature_refinement = 0;
     c->coarsen = d.coarsen; c->unsplit_angle = d.unsplit_angle; c->coarsen_steps = d.coarsen_steps;
+    c->coarsen_lookahead = d.coarsen_lookahead;
     sc->camera.up[2] = 1; sc->camera.fov = 40; sc->camera.near_z = 0.05; sc->camera.far_z = 50;
     sc->run.frame_every = 10; sc->run.outputs = ASHS_OUT_CSV;
     sc->render.width = 800; sc->render.height = 600; sc->render.samples = 4;
@@ -2127,6 +2137,7 @@ static void ashs__make_desc(ashs_scene *sc)
     d.adaptive = c->adaptive; d.split_angle = c->split_angle; d.split_angle_step = c->split_angle_step;
     d.max_level = c->max_level; d.initial_room = c->initial_room; d.start_level = c->start_level;
     d.coarsen = c->coarsen; d.unsplit_angle = c->unsplit_angle; d.coarsen_steps = c->coarsen_steps;
+    d.coarsen_lookahead = c->coarsen_lookahead;
     sc->desc = d;
 }
 
@@ -2415,50 +2426,97 @@ static void ashs__finish_change(ashs__doc *d, ashs__change *c, int keep)
     d->nsec = c->old_nsec;
 }
 
-ASHSDEF ashs_result ashs_set(ashs_scene *sc, const char *key, const char *value)
+/* Puts one override into the doc without validating it: c records how to take it back. */
+static ashs_result ashs__stage(ashs_scene *sc, const char *key, const char *value, ashs__change *c)
 {
     char sec[ASHS__KEY_MAX], name[ASHS__KEY_MAX], full[400];
     int n, s = -1;
-    ashs__change c;
     ashs_result r;
-    if (!sc) return ASHS_ERR_NULL;
-    ashs__clear_error(&sc->error);
+    memset(c, 0, sizeof *c);
+    c->entry = -1;
+    c->old_nsec = sc->doc->nsec;
     if (!key || !value) return ashs__fail(&sc->error, ASHS_ERR_NULL, "--set", 0, 0, "key or value is NULL");
     snprintf(full, sizeof full, "%s=%s", key, value);
     if (!ashs__split_key(key, sec, name, &n))
         return ashs__fail(&sc->error, ASHS_ERR_SYNTAX, "--set", 0, 0, "%s: expected section.key=value or section.N.key=value", full);
     if (strlen(value) > ASHS_MAX_LINE)
         return ashs__fail(&sc->error, ASHS_ERR_LIMIT, "--set", 0, 0, "%.40s...: the value is longer than %d characters", full, ASHS_MAX_LINE);
-    memset(&c, 0, sizeof c);
-    c.entry = -1;
-    c.old_nsec = sc->doc->nsec;
     r = ashs__set_section(sc, sec, n, full, &s);
     if (r != ASHS_OK) return r;
-    r = ashs__change_entry(sc->doc, s, name, value, full, &c);
-    if (r != ASHS_OK) r = ashs__fail(&sc->error, r, "--set", 0, 0, "out of memory");
-    else r = ashs__recompile(sc);
-    if (c.entry >= 0) ashs__finish_change(sc->doc, &c, r == ASHS_OK);
-    else sc->doc->nsec = c.old_nsec;
+    r = ashs__change_entry(sc->doc, s, name, value, full, c);
+    if (r != ASHS_OK) {
+        if (c->entry >= 0) ashs__finish_change(sc->doc, c, 0);
+        else sc->doc->nsec = c->old_nsec;
+        c->entry = -2; /* taken back already */
+        return ashs__fail(&sc->error, r, "--set", 0, 0, "out of memory");
+    }
+    return ASHS_OK;
+}
+
+/* Validates the staged changes cs[0..n) together; keeps them all or takes them all back (the
+   newest first, so each finds the doc as it left it). */
+static ashs_result ashs__commit(ashs_scene *sc, ashs__change *cs, int n, ashs_result r)
+{
+    int k;
+    if (r == ASHS_OK) r = ashs__recompile(sc);
+    for (k = r == ASHS_OK ? 0 : n - 1; r == ASHS_OK ? k < n : k >= 0; k += r == ASHS_OK ? 1 : -1) {
+        if (cs[k].entry >= 0) ashs__finish_change(sc->doc, &cs[k], r == ASHS_OK);
+        else if (cs[k].entry == -1) sc->doc->nsec = cs[k].old_nsec;
+    }
     return r;
 }
 
-ASHSDEF ashs_result ashs_set_arg(ashs_scene *sc, const char *assignment)
+ASHSDEF ashs_result ashs_set(ashs_scene *sc, const char *key, const char *value)
 {
-    char key[128];
-    const char *eq;
-    size_t n;
+    ashs__change c;
     if (!sc) return ASHS_ERR_NULL;
     ashs__clear_error(&sc->error);
+    return ashs__commit(sc, &c, 1, ashs__stage(sc, key, value, &c));
+}
+
+/* Splits "section.key = value" into key (trimmed, in buf) and *value. */
+static ashs_result ashs__split_arg(ashs_scene *sc, const char *assignment, char key[128], const char **value)
+{
+    const char *eq;
+    size_t n;
     if (!assignment) return ashs__fail(&sc->error, ASHS_ERR_NULL, "--set", 0, 0, "assignment is NULL");
     eq = strchr(assignment, '=');
     if (!eq || eq == assignment) return ashs__fail(&sc->error, ASHS_ERR_SYNTAX, "--set", 0, 0, "%.100s: expected section.key=value", assignment);
     n = (size_t)(eq - assignment);
-    if (n >= sizeof key) return ashs__fail(&sc->error, ASHS_ERR_SYNTAX, "--set", 0, 0, "%.60s...: the key is too long", assignment);
+    if (n >= 128) return ashs__fail(&sc->error, ASHS_ERR_SYNTAX, "--set", 0, 0, "%.60s...: the key is too long", assignment);
     memcpy(key, assignment, n);
     key[n] = '\0';
     while (n > 0 && ashs__is_space(key[n - 1])) key[--n] = '\0';
     for (eq++; ashs__is_space(*eq); eq++) {}
-    return ashs_set(sc, key, eq);
+    *value = eq;
+    return ASHS_OK;
+}
+
+ASHSDEF ashs_result ashs_set_arg(ashs_scene *sc, const char *assignment)
+{
+    return ashs_set_args(sc, &assignment, 1);
+}
+
+ASHSDEF ashs_result ashs_set_args(ashs_scene *sc, const char *const *assignments, int n)
+{
+    ashs__change *cs;
+    ashs_result r = ASHS_OK;
+    int k, staged = 0;
+    if (!sc) return ASHS_ERR_NULL;
+    ashs__clear_error(&sc->error);
+    if (n <= 0) return ASHS_OK;
+    if (!assignments) return ashs__fail(&sc->error, ASHS_ERR_NULL, "--set", 0, 0, "assignments is NULL");
+    cs = (ashs__change *)ASHS_MALLOC(sizeof(ashs__change) * (size_t)n);
+    if (!cs) return ashs__fail(&sc->error, ASHS_ERR_NOMEM, "--set", 0, 0, "out of memory");
+    for (k = 0; k < n && r == ASHS_OK; k++) {
+        char key[128];
+        const char *value = NULL;
+        r = ashs__split_arg(sc, assignments[k], key, &value);
+        if (r == ASHS_OK) r = ashs__stage(sc, key, value, &cs[staged++]);
+    }
+    r = ashs__commit(sc, cs, staged, r);
+    ASHS_FREE(cs);
+    return r;
 }
 
 /* >>build ------------------------------------------------------------------------------ */

@@ -53,32 +53,42 @@ static size_t fz_snapshot(const ashs_scene *sc, unsigned char *out)
     return head + sizeof *sc - tail;
 }
 
-/* Applies the "#set key=value" comment lines. Each is one line, cut at 300 bytes. */
-static void fz_apply_overrides(ashs_scene *sc, const uint8_t *data, size_t size)
+/* Applies the "#set key=value" comment lines (each one line, cut at 300 bytes): first all
+   together (ashs_set_args), then, if that is refused, one by one. A refused call leaves the
+   scene as it was. */
+static ashs_result fz_try_sets(ashs_scene *sc, const char *const *args, int n)
 {
     static unsigned char before[sizeof(ashs_scene)], after[sizeof(ashs_scene)];
+    size_t snap = fz_snapshot(sc, before);
+    ashs_result r = ashs_set_args(sc, args, n);
+    fz_check((int)r >= 0 && (int)r < ASHS_RESULT_COUNT);
+    if (r != ASHS_OK) {
+        fz_check(fz_snapshot(sc, after) == snap && memcmp(before, after, snap) == 0);
+        fz_check(ashs_last_error(sc)[0] != '\0');
+    }
+    return r;
+}
+
+static void fz_apply_overrides(ashs_scene *sc, const uint8_t *data, size_t size)
+{
+    static char arg[FZ_MAX_SETS][300];
+    const char *args[FZ_MAX_SETS];
     size_t at = 0;
-    int sets = 0;
+    int sets = 0, k;
     while (at < size && sets < FZ_MAX_SETS) {
         const uint8_t *nl = (const uint8_t *)memchr(data + at, '\n', size - at);
         size_t end = nl ? (size_t)(nl - data) : size, n = end - at;
         if (n > 5 && memcmp(data + at, "#set ", 5) == 0) {
-            char arg[300];
-            size_t len = n - 5 < sizeof arg - 1 ? n - 5 : sizeof arg - 1, snap;
-            ashs_result r;
-            memcpy(arg, data + at + 5, len);
-            arg[len] = '\0';
-            snap = fz_snapshot(sc, before);
-            r = ashs_set_arg(sc, arg);
-            fz_check((int)r >= 0 && (int)r < ASHS_RESULT_COUNT);
-            if (r != ASHS_OK) {
-                fz_check(fz_snapshot(sc, after) == snap && memcmp(before, after, snap) == 0);
-                fz_check(ashs_last_error(sc)[0] != '\0');
-            }
+            size_t len = n - 5 < sizeof arg[0] - 1 ? n - 5 : sizeof arg[0] - 1;
+            memcpy(arg[sets], data + at + 5, len);
+            arg[sets][len] = '\0';
+            args[sets] = arg[sets];
             sets++;
         }
         at = end + 1;
     }
+    if (sets == 0 || fz_try_sets(sc, args, sets) == ASHS_OK) return;
+    for (k = 0; k < sets; k++) fz_try_sets(sc, &args[k], 1);
 }
 
 /* Level-0 sub-steps of one step, as ash_create will choose them. */

@@ -25,7 +25,7 @@ typedef struct bench_err {
 /* One run of a scene file with overrides. */
 typedef struct bench_sim_in {
     const char *scene_path;
-    const char *sets[BENCH_MAX_SETS]; /* "section.key=value", applied in order */
+    const char *sets[BENCH_MAX_SETS]; /* "section.key=value", applied together (ashs_set_args) */
     int nsets;
     const char *drop_section;  /* not NULL: the file is read without its [drop_section] sections
                                   (a disabled [refine] is still checked against max_level) */

@@ -245,12 +245,11 @@ static int bs_run(const bench_sim_in *in, bench_sim_out *o)
     memset(o, 0, sizeof *o);
     if (bs_load(in->scene_path, in->drop_section, &sc, &err) != ASHS_OK) { bs_fail(o, BENCH_FAILED, "scene", err.text); return o->status; }
     if (in->implicit && !bs_implicit_available(sc, o)) { ashs_free(sc); return o->status; }
-    for (k = 0; k < in->nsets; k++)
-        if (ashs_set_arg(sc, in->sets[k]) != ASHS_OK) {
-            bs_fail(o, BENCH_FAILED, in->sets[k], ashs_last_error(sc));
-            ashs_free(sc);
-            return o->status;
-        }
+    if (ashs_set_args(sc, in->sets, in->nsets) != ASHS_OK) {
+        bs_fail(o, BENCH_FAILED, "--set", ashs_last_error(sc));
+        ashs_free(sc);
+        return o->status;
+    }
     if (in->implicit && ashs_set(sc, "solver.integrator", "implicit") != ASHS_OK) {
         bs_fail(o, BENCH_FAILED, "solver.integrator=implicit", ashs_last_error(sc));
         ashs_free(sc);
