@@ -109,10 +109,11 @@
      after the patch has gone. So a calm patch is removed only if it would also pass the split
      test (S + l dS, not U) with every active mass carried on at its velocity for
      coarsen_lookahead steps. Uniform motion and gravity do not bend the sheet, so this
-     extrapolates the bending under way. Measured with look-ahead 0, 10 (default), thrash
-     cycles: fig6_cup 17, 0 (paper rule, coarsen on); fig7_poles 39, 0 (consistent rule);
-     crease_lift 76, 0 (paper rule) and 0, 0 (consistent rule). Longer look-aheads keep more
-     patches: at 30, crease_lift (consistent) still has 255 of its 257 points at the end.
+     extrapolates the bending under way. Thrash cycles measured with look-ahead 0 and 10
+     (the default), every example scene that coarsens anything, coarsen on (bench_coarsen's
+     census): crease_lift 0, 0 (consistent rule) and 76, 0 (paper rule); fig6_cup 0, 0 and
+     17, 0; fig7_poles 39, 0 and 140, 4. Longer look-aheads keep more patches: at 15 and 30
+     steps crease_lift (consistent) ends with 141 and 255 of its 257 points, not 100.
      What is kept. The remaining masses keep their positions, so the surface moves only at the
      removed points, to the interpolation of the coarse ones; a patch whose removal would move
      it more than sin(U + l dS) min(hx, hy) / 2^l is kept. Linear momentum is conserved: what
@@ -122,9 +123,11 @@
      velocity change, the change of least kinetic energy. Under the paper's rule mass leaves
      with the particles, so the region speeds up by M_removed / M_remaining of its mean
      velocity (and as its refinement adds the new particles' momentum, every refine-coarsen
-     cycle adds momentum: coarsening suits the consistent rule, where thrash cycles are
-     measured at 0 on examples/crease_lift.ini against tens under the paper's rule); the
-     energy change of every removal is measured (ash_stats).
+     cycle adds momentum; and a removal makes the region 4x lighter per area, so the sheet
+     around it springs back: coarsening suits the consistent rule. The paper's rule keeps its
+     4 thrash cycles on fig7_poles, and on crease_lift the look-ahead keeps it refined: 2537
+     points at the end against 100 under the consistent rule); the energy change of every
+     removal is measured (ash_stats).
      Never coarsened: a patch whose centre is clamped; a patch with any point within
      2 x thickness of a body (a contact needs its masses: the coarse surface between them
      could pass through an edge); with feature refinement on, a patch whose centre is within

@@ -48,6 +48,8 @@ typedef struct bench_sim_out {
     double sim_time;           /* s simulated */
     double wall, cpu;          /* s spent inside ash_step (wall clock, thread CPU) */
     double collision, dynamics, backup, refinement, total; /* Table 1 rows, stats.sum, s */
+    double coarsening;         /* s, stats.sum.coarsening (desc.coarsen) */
+    long long coarsenings, thrash_cycles; /* totals (desc.coarsen) */
     double side;               /* the sheet's longer side, m */
     int active_last, active_max, finest_level, nx, ny;
     long long substeps, spring_evals;

@@ -177,8 +177,8 @@ static void make_sets(const bench_cfg *c, bench_sim_in *in, char buf[][64])
     SET("run.outputs=none");
     for (k = 0; k < 4 && c->extra[k]; k++) SET("%s", c->extra[k]); /* first: they may disable what a level refuses */
     /* a scene's fixed sub-step count is chosen for its own rule (fig7_poles: 10, a margin over
-       the paper rule's bound); the consistent rule's lumped masses need their own bound (set
-       first: every override is validated at once) */
+       the paper rule's bound); the consistent rule's lumped masses need their own bound (the
+       overrides are validated together, so the order does not matter) */
     if (c->rule == BENCH_CONSISTENT) SET("solver.substeps=0");
     SET("adaptivity.rule=%s", bench_rule_name(c->rule));
     if (c->integ != BENCH_IMPLICIT) SET("solver.integrator=%s", bench_integ_name(c->integ));

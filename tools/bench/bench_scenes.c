@@ -73,35 +73,58 @@ static void free_traj(bench_traj *t)
 
 /* --- Table 1 ---------------------------------------------------------------------------- */
 
-static void table1_rows(bench *b, const scene_def *sd, const bench_rec *u, const bench_rec *a)
+/* Table 1's rows of one scene: uniform, adaptive and (issue 9) adaptive with coarsening, c. */
+static void table1_rows(bench *b, const scene_def *sd, const bench_rec *u, const bench_rec *a, const bench_rec *c)
 {
-    static const char *rows[5] = {"Collision detection", "Dynamic simulation", "Backing up", "Refinement", "Total"};
+    static const char *rows[6] = {"Collision detection", "Dynamic simulation", "Backing up", "Refinement", "Coarsening", "Total"};
     int k;
     fprintf(b->md, "\n**%s** (%d steps; uniform %d x %d, %d active at the end; adaptive from %d x %d: %d active at the end, "
-                   "at most %d)\n\n| row | uniform (s) | adaptive (s) | ratio | paper uniform (s) | paper adaptive (s) | paper ratio |\n"
-                   "|---|---|---|---|---|---|---|\n",
+                   "at most %d; with coarsening: %d at the end, at most %d)\n\n"
+                   "| row | uniform (s) | adaptive (s) | ratio | adaptive + coarsening (s) | ratio | paper uniform (s) | "
+                   "paper adaptive (s) | paper ratio |\n|---|---|---|---|---|---|---|---|---|\n",
             sd->name, u->o.steps, (u->o.nx - 1) * 8 + 1, (u->o.ny - 1) * 8 + 1, u->o.active_last, a->o.nx, a->o.ny,
-            a->o.active_last, a->o.active_max);
-    for (k = 0; k < 5; k++) {
-        double ou = k == 0 ? u->o.collision : k == 1 ? u->o.dynamics : k == 2 ? u->o.backup : k == 3 ? u->o.refinement : u->o.total;
-        double oa = k == 0 ? a->o.collision : k == 1 ? a->o.dynamics : k == 2 ? a->o.backup : k == 3 ? a->o.refinement : a->o.total;
-        char ratio[32] = "-", pratio[32] = "-";
-        if (oa > 0) snprintf(ratio, sizeof ratio, "%.2f", ou / oa);
-        if (sd->paper[1][k] > 0) snprintf(pratio, sizeof pratio, "%.1f", sd->paper[0][k] / sd->paper[1][k]);
-        fprintf(b->md, "| %s | %.3f | %.3f | %s | %g | %g | %s |\n", rows[k], ou, oa, ratio, sd->paper[0][k], sd->paper[1][k], pratio);
-        bench_csv(b, "table1", sd->name, rows[k], "uniform_s", ou);
-        bench_csv(b, "table1", sd->name, rows[k], "adaptive_s", oa);
+            a->o.active_last, a->o.active_max, c->o.active_last, c->o.active_max);
+    for (k = 0; k < 6; k++) {
+        const bench_sim_out *o[3];
+        double t[3];
+        int m, pk = k < 4 ? k : k == 5 ? 4 : -1; /* the paper has no coarsening row */
+        char ratio[2][32], pu[32] = "-", pa[32] = "-", pratio[32] = "-";
+        o[0] = &u->o; o[1] = &a->o; o[2] = &c->o;
+        for (m = 0; m < 3; m++)
+            t[m] = k == 0 ? o[m]->collision : k == 1 ? o[m]->dynamics : k == 2 ? o[m]->backup : k == 3 ? o[m]->refinement
+                 : k == 4 ? o[m]->coarsening : o[m]->total;
+        for (m = 0; m < 2; m++) {
+            strcpy(ratio[m], "-");
+            if (t[0] > 0 && t[m + 1] > 0) snprintf(ratio[m], sizeof ratio[m], "%.2f", t[0] / t[m + 1]);
+        }
+        if (pk >= 0) {
+            snprintf(pu, sizeof pu, "%g", sd->paper[0][pk]);
+            snprintf(pa, sizeof pa, "%g", sd->paper[1][pk]);
+            if (sd->paper[1][pk] > 0) snprintf(pratio, sizeof pratio, "%.1f", sd->paper[0][pk] / sd->paper[1][pk]);
+        }
+        fprintf(b->md, "| %s | %.3f | %.3f | %s | %.3f | %s | %s | %s | %s |\n", rows[k], t[0], t[1], ratio[0], t[2], ratio[1], pu, pa,
+                pratio);
+        bench_csv(b, "table1", sd->name, rows[k], "uniform_s", t[0]);
+        bench_csv(b, "table1", sd->name, rows[k], "adaptive_s", t[1]);
+        bench_csv(b, "table1", sd->name, rows[k], "adaptive_coarsen_s", t[2]);
     }
     fprintf(b->md, "\nError of the adaptive run against the uniform one (the reference, same rule and integrator): RMS "
                    "%.2f %% of the side at the last step, %.2f %% at worst over the steps; largest distance %.2f %% at the last "
                    "step, %.2f %% at worst. Largest crease angle left: %.1f deg adaptive, %.1f deg uniform.\n",
             100 * a->o.err[0].rms_last, 100 * a->o.err[0].rms_worst, 100 * a->o.err[0].max_last, 100 * a->o.err[0].max_worst,
             a->o.crease_last, u->o.crease_last);
+    fprintf(b->md, "\nWith coarsening (`adaptivity.coarsen=true`, the defaults: U = 10 deg, 30 calm steps, look-ahead 10): "
+                   "%lld patches removed, %lld thrash cycles; error RMS %.2f %% of the side at the last step, %.2f %% at worst.\n",
+            c->o.coarsenings, c->o.thrash_cycles, 100 * c->o.err[0].rms_last, 100 * c->o.err[0].rms_worst);
     bench_csv(b, "table1", sd->name, "adaptive", "rms_worst", a->o.err[0].rms_worst);
+    bench_csv(b, "table1", sd->name, "adaptive_coarsen", "rms_worst", c->o.err[0].rms_worst);
+    bench_csv(b, "table1", sd->name, "adaptive_coarsen", "coarsenings", (double)c->o.coarsenings);
+    bench_csv(b, "table1", sd->name, "adaptive_coarsen", "thrash_cycles", (double)c->o.thrash_cycles);
     bench_csv(b, "table1", sd->name, "ratio", "total", a->o.total > 0 ? u->o.total / a->o.total : 0);
-    printf("  Table 1 %s: uniform %.2f s, adaptive %.2f s: %.2fx (paper %.1fx); adaptive error RMS %.2f %% (worst step)\n", sd->name,
-           u->o.total, a->o.total, a->o.total > 0 ? u->o.total / a->o.total : 0, sd->paper[0][4] / sd->paper[1][4],
-           100 * a->o.err[0].rms_worst);
+    printf("  Table 1 %s: uniform %.2f s, adaptive %.2f s: %.2fx (paper %.1fx); adaptive error RMS %.2f %% (worst step); "
+           "with coarsening %.2f s, %lld removals, %lld thrash cycles\n", sd->name, u->o.total, a->o.total,
+           a->o.total > 0 ? u->o.total / a->o.total : 0, sd->paper[0][4] / sd->paper[1][4], 100 * a->o.err[0].rms_worst,
+           c->o.total, c->o.coarsenings, c->o.thrash_cycles);
 }
 
 /* --- the sweep ------------------------------------------------------------------------- */
@@ -344,7 +367,7 @@ static void headline(bench *b, const scene_def *sd, rec_list lists[2])
 
 typedef struct scene_runs {
     rec_list lists[2];
-    bench_rec *t1u, *t1a, *fine[2];
+    bench_rec *t1u, *t1a, *t1c, *fine[2];
     int fine_steps;
 } scene_runs;
 
@@ -432,6 +455,8 @@ static void one_scene(bench *b, const scene_def *sd, int full_sweep, scene_runs 
         t1ref.level = 3;
         sr->t1u = bench_run(b, &cu, NULL, NULL, NULL, &t1ref);
         sr->t1a = bench_run(b, &ca, NULL, &t1ref, NULL, NULL);
+        ca.extra[0] = "adaptivity.coarsen=true";
+        sr->t1c = bench_run(b, &ca, NULL, &t1ref, NULL, NULL);
     }
     if (full_sweep)
         for (rule = 0; rule < 2; rule++) {
@@ -457,7 +482,7 @@ void bench_scenes(bench *b, int full_sweep)
                    "`adaptivity.adaptive=false adaptivity.start_level=3` (uniform 73 x 73 from the start). Seconds are the "
                    "library's own phase clocks (ash_stats.sum), one run each%s. The paper's figures (1990s hardware) are beside "
                    "ours; compare the ratios.\n", b->tiny ? "; **tiny run: 2 steps only**" : "");
-    for (s = 0; s < 2; s++) table1_rows(b, &scenes[s], sr[s].t1u, sr[s].t1a);
+    for (s = 0; s < 2; s++) table1_rows(b, &scenes[s], sr[s].t1u, sr[s].t1a, sr[s].t1c);
     fprintf(b->md, "\nTarget: ratios at least the paper's (16x cup, 6x poles). ");
     for (s = 0; s < 2; s++) {
         double ours = sr[s].t1a->o.total > 0 ? sr[s].t1u->o.total / sr[s].t1a->o.total : 0;
@@ -465,8 +490,11 @@ void bench_scenes(bench *b, int full_sweep)
         if (ours >= paper) fprintf(b->md, "%s: %.2fx against %.1fx, met. ", scenes[s].name, ours, paper);
         else fprintf(b->md, "%s: %.2fx against %.1fx, missed (%.1fx short). ", scenes[s].name, ours, paper, ours > 0 ? paper / ours : 0);
         bench_summary(b, "- Table 1, %s: uniform 73 x 73 / adaptive = %.2fx (paper %.1fx); the adaptive run's error: RMS %.2f %% of "
-                         "the side at worst (max %.2f %%), %.2f %% at the last step.", scenes[s].name, ours, paper,
-                      100 * sr[s].t1a->o.err[0].rms_worst, 100 * sr[s].t1a->o.err[0].max_worst, 100 * sr[s].t1a->o.err[0].rms_last);
+                         "the side at worst (max %.2f %%), %.2f %% at the last step. With coarsening: %.2fx, %lld patches "
+                         "removed, %lld thrash cycles, RMS %.2f %% at worst.", scenes[s].name, ours, paper,
+                      100 * sr[s].t1a->o.err[0].rms_worst, 100 * sr[s].t1a->o.err[0].max_worst, 100 * sr[s].t1a->o.err[0].rms_last,
+                      sr[s].t1c->o.total > 0 ? sr[s].t1u->o.total / sr[s].t1c->o.total : 0, sr[s].t1c->o.coarsenings,
+                      sr[s].t1c->o.thrash_cycles, 100 * sr[s].t1c->o.err[0].rms_worst);
         if (ours < paper) {
             const bench_rec *u = sr[s].t1u, *a = sr[s].t1a;
             bench_note(b, "- **Table 1, %s**: uniform / adaptive %.2fx against the paper's %.1fx (%.1fx short). The adaptive run "

@@ -241,7 +241,6 @@ static int bs_run(const bench_sim_in *in, bench_sim_out *o)
     ashs_world w;
     ashs_build_opts bo;
     ash_stats st;
-    int k;
     memset(o, 0, sizeof *o);
     if (bs_load(in->scene_path, in->drop_section, &sc, &err) != ASHS_OK) { bs_fail(o, BENCH_FAILED, "scene", err.text); return o->status; }
     if (in->implicit && !bs_implicit_available(sc, o)) { ashs_free(sc); return o->status; }
@@ -274,6 +273,8 @@ static int bs_run(const bench_sim_in *in, bench_sim_out *o)
     st = ash_get_stats(w.sheet);
     o->collision = st.sum.collision; o->dynamics = st.sum.dynamics; o->backup = st.sum.backup;
     o->refinement = st.sum.refinement; o->total = st.sum.total;
+    o->coarsening = st.sum.coarsening;
+    o->coarsenings = (long long)st.coarsenings_sum; o->thrash_cycles = (long long)st.thrash_cycles_sum;
     o->active_last = st.active_points; o->finest_level = st.finest_level;
     o->substeps = st.substeps_sum; o->spring_evals = st.spring_evals_sum;
     o->sim_time = ash_time(w.sheet);
