@@ -333,6 +333,25 @@ static void overrides_together_in_any_order_all_or_nothing(tester *t)
     ashs_free(sc);
 }
 
+/* A disabled [refine] is not checked against max_level: Figure 5's level-2 bands can be switched
+   off for a level-1 run, and switching one back on is refused. */
+static void disabled_refine_waits_for_its_level(tester *t)
+{
+    ashs_scene *sc = load_example(t, "fig5_hanging.ini");
+    const char *off[3] = {"adaptivity.max_level=1", "refine.1.enabled=false", "refine.2.enabled=false"};
+    ashs_world w;
+    CHECK(t, sc != NULL);
+    CHECK(t, ashs_set_arg(sc, off[0]) == ASHS_ERR_RANGE); /* the bands are level 2 */
+    CHECK_MSG(t, ashs_set_args(sc, off, 3) == ASHS_OK, "%s", ashs_last_error(sc));
+    CHECK(t, sc->cfg.max_level == 1);
+    CHECK_MSG(t, ashs_build(sc, NULL, &w) == ASHS_OK, "%s", w.error);
+    CHECK(t, ash_get_stats(w.sheet).active_points == 100); /* nothing refined by hand */
+    ashs_world_free(&w);
+    CHECK(t, ashs_set(sc, "refine.1.enabled", "true") == ASHS_ERR_RANGE);
+    CHECK_MSG(t, strstr(ashs_last_error(sc), "max_level") != NULL, "%s", ashs_last_error(sc));
+    ashs_free(sc);
+}
+
 /* ---- only what is used is built ---- */
 
 static void no_obstacles_no_collision_tests(tester *t)
@@ -621,6 +640,7 @@ int main(int argc, char **argv)
     run_test(&t, "override_changes_the_run", override_changes_the_run);
     run_test(&t, "override_errors_leave_the_scene_alone", override_errors_leave_the_scene_alone);
     run_test(&t, "overrides_together_in_any_order_all_or_nothing", overrides_together_in_any_order_all_or_nothing);
+    run_test(&t, "disabled_refine_waits_for_its_level", disabled_refine_waits_for_its_level);
     run_test(&t, "no_obstacles_no_collision_tests", no_obstacles_no_collision_tests);
     run_test(&t, "implicit_scene_steps", implicit_scene_steps);
     run_test(&t, "no_rendering_no_renderer", no_rendering_no_renderer);

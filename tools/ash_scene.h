@@ -190,7 +190,7 @@ typedef struct ashs_error {
 } ashs_error;
 
 typedef enum ashs_path_type { ASHS_PATH_NONE = 0, ASHS_PATH_LINE, ASHS_PATH_CIRCLE } ashs_path_type;
-typedef enum ashs_motion { ASHS_STATIC = 0, ASHS_KINEMATIC, ASHS_DYNAMIC } ashs_motion;
+typedef enum ashs_motion { ASHS_MOTION_STATIC = 0, ASHS_MOTION_KINEMATIC, ASHS_MOTION_DYNAMIC } ashs_motion;
 typedef enum ashs_object_type {
     ASHS_BOX = 0, ASHS_SPHERE, ASHS_CAPSULE, ASHS_CYLINDER, ASHS_PLANE, ASHS_HULL, ASHS_OBJ,
     ASHS_CUP, ASHS_POLES, ASHS_OBJECT_TYPES
@@ -1837,7 +1837,7 @@ static ashs_result ashs__finish_refine(ashs__ctx *cx, void *base)
     ashs_refine *f = (ashs_refine *)base;
     if (f->u0 > f->u1) return ashs__fail_key(cx, cx->sec, "u1", ASHS_ERR_RANGE, "must be >= u0 (%g)", f->u0);
     if (f->v0 > f->v1) return ashs__fail_key(cx, cx->sec, "v1", ASHS_ERR_RANGE, "must be >= v0 (%g)", f->v0);
-    if (f->level > cx->sc->cfg.max_level)
+    if (f->enabled && f->level > cx->sc->cfg.max_level) /* a disabled one waits for a deeper max_level */
         return ashs__fail_key(cx, cx->sec, "level", ASHS_ERR_RANGE, "must be <= adaptivity.max_level (%d)", cx->sc->cfg.max_level);
     return ASHS_OK;
 }
@@ -1865,12 +1865,12 @@ static int ashs__default_inertia(ashs_object *o)
 static ashs_result ashs__finish_motion(ashs__ctx *cx, ashs_object *o)
 {
     int s = cx->sec;
-    if (o->type == ASHS_PLANE && o->motion != ASHS_STATIC) return ashs__fail_key(cx, s, "motion", ASHS_ERR_RANGE, "a plane cannot move");
-    if (o->motion == ASHS_KINEMATIC && o->path.type == ASHS_PATH_NONE && o->path.spin == 0)
+    if (o->type == ASHS_PLANE && o->motion != ASHS_MOTION_STATIC) return ashs__fail_key(cx, s, "motion", ASHS_ERR_RANGE, "a plane cannot move");
+    if (o->motion == ASHS_MOTION_KINEMATIC && o->path.type == ASHS_PATH_NONE && o->path.spin == 0)
         return ashs__fail_key(cx, s, "motion", ASHS_ERR_MISSING, "motion = kinematic needs a path (line or circle) or a spin");
-    if (o->motion != ASHS_KINEMATIC && (o->path.type != ASHS_PATH_NONE || o->path.spin != 0))
+    if (o->motion != ASHS_MOTION_KINEMATIC && (o->path.type != ASHS_PATH_NONE || o->path.spin != 0))
         return ashs__fail_key(cx, s, o->path.type != ASHS_PATH_NONE ? "path" : "spin", ASHS_ERR_RANGE, "only a body with motion = kinematic follows a path or spins");
-    if (o->motion != ASHS_DYNAMIC) return ASHS_OK;
+    if (o->motion != ASHS_MOTION_DYNAMIC) return ASHS_OK;
     if (ashs__find(cx->doc, s, "mass") < 0) return ashs__fail_key(cx, s, "motion", ASHS_ERR_MISSING, "motion = dynamic needs mass (kg)");
     o->inertia_given = ashs__find(cx->doc, s, "inertia") >= 0;
     if (!o->inertia_given && !ashs__default_inertia(o))
@@ -2705,14 +2705,14 @@ static int ashs__object_shapes(const ashs_object *o, ash_shape *out)
 static void ashs__body_motion(ashs_world *w, const ashs_object *o, ash_body_desc *b)
 {
     int k;
-    if (o->motion == ASHS_KINEMATIC) {
+    if (o->motion == ASHS_MOTION_KINEMATIC) {
         ashs__mover *m = ashs__new_mover(w, &o->path);
         if (!m) return;
         memcpy(m->start, o->position, sizeof m->start);
         memcpy(m->q0, o->quat, sizeof m->q0);
         b->path = ashs__body_path;
         b->path_user = m;
-    } else if (o->motion == ASHS_DYNAMIC) {
+    } else if (o->motion == ASHS_MOTION_DYNAMIC) {
         b->dynamic = 1;
         b->mass = o->mass;
         b->use_gravity = o->use_gravity;
@@ -2762,7 +2762,7 @@ static int ashs__count_movers(const ashs_scene *sc)
         n += (ashs__resolve(c->i[1], sc->desc.nx) - ashs__resolve(c->i[0], sc->desc.nx) + 1) *
              (ashs__resolve(c->j[1], sc->desc.ny) - ashs__resolve(c->j[0], sc->desc.ny) + 1);
     }
-    for (k = 0; k < sc->object_count; k++) n += sc->objects[k].enabled && sc->objects[k].motion == ASHS_KINEMATIC;
+    for (k = 0; k < sc->object_count; k++) n += sc->objects[k].enabled && sc->objects[k].motion == ASHS_MOTION_KINEMATIC;
     return n;
 }
 

@@ -28,7 +28,7 @@ typedef struct bench_sim_in {
     const char *sets[BENCH_MAX_SETS]; /* "section.key=value", applied together (ashs_set_args) */
     int nsets;
     const char *drop_section;  /* not NULL: the file is read without its [drop_section] sections
-                                  (a disabled [refine] is still checked against max_level) */
+                                  (all of them, however many the file has) */
     int implicit;              /* 1: the implicit integrator (probed first: skipped if unavailable) */
     int sample;                /* 1: errors and the per-step measures; 0: timing only */
     int cpu_clock;             /* 1: the library's phase clocks (Table 1) read thread CPU time */

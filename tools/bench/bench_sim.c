@@ -4,9 +4,7 @@
    ash_step is timed: sampling for errors and measures happens between steps. */
 #define _POSIX_C_SOURCE 200809L
 #define ASH_STATIC
-/* ash_scene.h tests #ifdef ASHS_STATIC but also names an enum value ASHS_STATIC: a macro that
-   expands to its own name satisfies the test and leaves the enum intact. */
-#define ASHS_STATIC ASHS_STATIC
+#define ASHS_STATIC
 #if defined(__GNUC__)
 #pragma GCC diagnostic ignored "-Wunused-function"
 #endif
