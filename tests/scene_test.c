@@ -352,6 +352,29 @@ static void disabled_refine_waits_for_its_level(tester *t)
     ashs_free(sc);
 }
 
+/* The example scene with coarsening on, as its file has it (issue 9): its crease comes and goes,
+   the sheet ends at (close to) its 100 unrefined points, and no patch thrashes. */
+static void crease_lift_example_coarsens_without_thrash(tester *t)
+{
+    ashs_scene *sc = load_example(t, "crease_lift.ini");
+    ashs_world w;
+    ash_stats st;
+    int k, peak = 0;
+    CHECK(t, sc != NULL && sc->desc.coarsen == 1 && sc->desc.coarsen_lookahead == 10);
+    CHECK_MSG(t, ashs_build(sc, NULL, &w) == ASHS_OK, "%s", w.error);
+    for (k = 0; k < sc->run.steps; k++) {
+        CHECK(t, step_n(&w, 1));
+        if (ash_get_stats(w.sheet).active_points > peak) peak = ash_get_stats(w.sheet).active_points;
+    }
+    st = ash_get_stats(w.sheet);
+    printf("    %d steps: peak %d points, %d at the end, %lld coarsenings, %lld thrash cycles\n", sc->run.steps, peak,
+           st.active_points, (long long)st.coarsenings_sum, (long long)st.thrash_cycles_sum);
+    CHECK(t, peak >= 150 && st.active_points <= 110 && st.coarsenings_sum > 0);
+    CHECK(t, st.thrash_cycles_sum == 0);
+    ashs_world_free(&w);
+    ashs_free(sc);
+}
+
 /* ---- only what is used is built ---- */
 
 static void no_obstacles_no_collision_tests(tester *t)
@@ -641,6 +664,7 @@ int main(int argc, char **argv)
     run_test(&t, "override_errors_leave_the_scene_alone", override_errors_leave_the_scene_alone);
     run_test(&t, "overrides_together_in_any_order_all_or_nothing", overrides_together_in_any_order_all_or_nothing);
     run_test(&t, "disabled_refine_waits_for_its_level", disabled_refine_waits_for_its_level);
+    run_test(&t, "crease_lift_example_coarsens_without_thrash", crease_lift_example_coarsens_without_thrash);
     run_test(&t, "no_obstacles_no_collision_tests", no_obstacles_no_collision_tests);
     run_test(&t, "implicit_scene_steps", implicit_scene_steps);
     run_test(&t, "no_rendering_no_renderer", no_rendering_no_renderer);
