@@ -2738,9 +2738,9 @@ struct ash__body;
 static void ash__feature_bounds(const struct ash__body *bd, double box[6]);
 static void ash__all_feature_bounds(const ash_sheet *s, double box[6]);
 
-/* Bounds of every leaf cell at the end of the sub-step, binned for point queries within
-   `margin`. */
-static void ash__leaf_boxes(ash_sheet *s, const ash__buf *b, double margin)
+/* Bounds of the leaf cells below level `below` at the end of the sub-step, binned for point
+   queries within `margin`; the other leaves get empty boxes and stay out of the hash. */
+static void ash__leaf_boxes(ash_sheet *s, const ash__buf *b, double margin, int below)
 {
     int l, k, m, q, nb = 0;
     double fbox[64][6], reach[ASH_MAX_LEVEL + 1];
@@ -2756,8 +2756,11 @@ static void ash__leaf_boxes(ash_sheet *s, const ash__buf *b, double margin)
         const int32_t *lf = s->g.leaf + 3 * l;
         /* a leaf whose first corner is far from every feature cannot touch one: its extent is
            at most its diagonal stretched 2x; such leaves get an empty box and stay out of the hash */
-        ash__state_at(s, b, lf[0], lf[1], P[0]);
-        for (q = 0; q < nb && !ash__box_has(fbox[q], P[0], reach[lf[2]]); q++) continue;
+        q = nb;
+        if (lf[2] < below) {
+            ash__state_at(s, b, lf[0], lf[1], P[0]);
+            for (q = 0; q < nb && !ash__box_has(fbox[q], P[0], reach[lf[2]]); q++) continue;
+        }
         if (q == nb) {
             for (m = 0; m < 3; m++) { bx[m] = 1e30f; bx[3 + m] = -1e30f; }
             continue;
@@ -3041,7 +3044,7 @@ static void ash__collide(ash_sheet *s, const int32_t *list, int n, double t, dou
             if (s->bodies[q].near) ash__point_vs_body(s, b, i, &s->bodies[q], 1);
     }
     if (!any_feat) return;
-    ash__leaf_boxes(s, b, th);
+    ash__leaf_boxes(s, b, th, ASH_MAX_LEVEL + 1);
     for (q = 0; q < s->nbodies; q++)
         if (s->bodies[q].near && s->bodies[q].nfeat) ash__features_vs_sheet(s, &s->bodies[q], box);
 }
@@ -3055,7 +3058,8 @@ static int ash__feature_candidates(ash_sheet *s, int nc)
         for (k = 0; k < nc; k++) s->g.mark[s->g.work[k]] = 0;
         return nc;
     }
-    ash__leaf_boxes(s, &s->g.buf[s->cur ^ 1], s->feature_distance);
+    /* only leaves that can still be refined: a sheet refined through near a feature pays nothing */
+    ash__leaf_boxes(s, &s->g.buf[s->cur ^ 1], s->feature_distance, s->desc.max_level);
     for (q = 0; q < s->nbodies; q++) {
         ash__body *bd = &s->bodies[q];
         if (!bd->near) continue;
