@@ -110,7 +110,8 @@
    OVERRIDES  ashs_set(scene, "section.key", "value") changes one value as if the file said it
      and re-validates the whole scene (on failure nothing changes). A repeated section is named
      with its 1-based position among its kind: "cylinder.2.radius"; "clamp.key" means the only
-     [clamp]. A unique section that the file lacks is created.
+     [clamp]. A unique section that the file lacks is created. ashs_set_args applies several at
+     once and validates once, so a change that is only valid with another may come first.
 
    ERRORS  Every call returns an ashs_result. A file that cannot be used yields an ashs_error
      with the file, line (0 for --set overrides), column (0 when it cannot be told) and a
