@@ -112,8 +112,10 @@
      extrapolates the bending under way. Thrash cycles measured with look-ahead 0 and 10
      (the default), every example scene that coarsens anything, coarsen on (bench_coarsen's
      census): crease_lift 0, 0 (consistent rule) and 76, 0 (paper rule); fig6_cup 0, 0 and
-     17, 0; fig7_poles 39, 0 and 140, 4. Longer look-aheads keep more patches: at 15 and 30
-     steps crease_lift (consistent) ends with 141 and 255 of its 257 points, not 100.
+     17, 0; fig7_poles 39, 0 and 140, 4. The default is tuned on these scenes: of 3, 5, 7 and
+     10 steps, 10 is the first with none in all but the paper rule's poles (7 leaves one on
+     the consistent rule's); longer look-aheads keep more patches: at 15 and 30 steps
+     crease_lift (consistent) ends with 141 and 255 of its 257 points, not 100.
      What is kept. The remaining masses keep their positions, so the surface moves only at the
      removed points, to the interpolation of the coarse ones; a patch whose removal would move
      it more than sin(U + l dS) min(hx, hy) / 2^l is kept. Linear momentum is conserved: what
