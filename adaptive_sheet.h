@@ -110,8 +110,8 @@
      test (S + l dS, not U) with every active mass carried on at its velocity for
      coarsen_lookahead steps. Uniform motion and gravity do not bend the sheet, so this
      extrapolates the bending under way. Thrash cycles measured with look-ahead 0 and 10
-     (the default), every example scene that coarsens anything, coarsen on (bench_coarsen's
-     census): crease_lift 0, 0 (consistent rule) and 76, 0 (paper rule); fig6_cup 0, 0 and
+     (the default), every adaptive example scene that coarsens anything, coarsen on
+     (bench_coarsen's census; fig5_hanging's hand-refined bands, not adaptive, go with none): crease_lift 0, 0 (consistent rule) and 76, 0 (paper rule); fig6_cup 0, 0 and
      17, 0; fig7_poles 39, 0 and 140, 4. The default is tuned on these scenes: of 3, 5, 7 and
      10 steps, 10 is the first with none in all but the paper rule's poles (7 leaves one on
      the consistent rule's); longer look-aheads keep more patches: at 15 and 30 steps

@@ -11,8 +11,9 @@
    gets no error column.
    max_level is lowered to 2 by default (--max-level) so that the uniform reference (37 x 37
    masses) runs in about a minute; the adaptive runs use the same max_level.
-   Then the thrash census: every example scene in which coarsening removes anything
-   (crease_lift, fig6_cup, fig7_poles), as the scene file has it but with coarsening on, under
+   Then the thrash census: every adaptive example scene in which coarsening removes anything
+   (crease_lift, fig6_cup, fig7_poles; fig5_hanging is refined by hand only, so nothing can
+   refine again there), as the scene file has it but with coarsening on, under
    both rules, with look-ahead 10 (the default) and 0: thrash cycles, coarsenings and time.
    CPU seconds come from clock().
 
