@@ -112,11 +112,18 @@ static int fz_clamped(const ashs_scene *sc)
     return n;
 }
 
+/* Small enough to step in a fraction of a second. Besides the sizes, the reach of contacts:
+   a collision radius or a feature-refinement distance near the sheet's size puts every point
+   in reach of every shape at every sub-step (thickness 1.01 m on a 1 m sheet: 36 million
+   collision tests in one step, 7 s optimised, over 30 s under libFuzzer). The library
+   accepts such scenes; the harness builds them but does not step them. */
 static int fz_cheap(const ashs_scene *sc)
 {
     const ash_desc *d = &sc->desc;
+    double side = d->size_x < d->size_y ? d->size_x : d->size_y;
     int k, shapes = 0;
     if (d->nx > FZ_MAX_N || d->ny > FZ_MAX_N || d->max_level > FZ_MAX_LEVEL || d->initial_room > FZ_MAX_ROOM) return 0;
+    if (!(d->thickness <= 0.1 * side) || !(sc->cfg.feature_refinement <= 0.5 * side)) return 0;
     if (d->integrator != ASH_IMPLICIT_EULER && fz_substeps(d) > FZ_MAX_SUBSTEPS) return 0;
     for (k = 0; k < sc->object_count; k++) {
         const ashs_object *o = &sc->objects[k];
