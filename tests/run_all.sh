@@ -40,8 +40,10 @@ done
 fuzz_seconds() { case $1 in obj) echo "${ASH_FUZZ_SECONDS_OBJ:-8}";; *) echo "${ASH_FUZZ_SECONDS:-15}";; esac; }
 for h in api scene obj; do
   if command -v ${CLANG:-clang-14} >/dev/null 2>&1 && make -s --no-print-directory "$B/fuzz_$h" >/dev/null 2>&1; then
-    # a crash input lands in $B/fuzz-$h-crash-*: move it to tests/fuzz/reproducers_$h/ with the fix
-    check "libFuzzer $h harness, $(fuzz_seconds $h) s, no crash" bash tests/fuzz/run_fuzz.sh "$B" $h "$(fuzz_seconds $h)" "$B/fuzz-$h-"
+    # a crash input lands in $B/fuzz-$h-crash-*: move it to tests/fuzz/reproducers_$h/ with the fix.
+    # A fixed seed (ASH_FUZZ_SEED, 0 = random) makes the run the same mutations on every machine:
+    # a finding shows up in make fuzz, not as a test that fails at random.
+    check "libFuzzer $h harness, $(fuzz_seconds $h) s, seed ${ASH_FUZZ_SEED:-1}, no crash" env FUZZ_SEED="${ASH_FUZZ_SEED:-1}" bash tests/fuzz/run_fuzz.sh "$B" $h "$(fuzz_seconds $h)" "$B/fuzz-$h-"
   else
     echo "skip libFuzzer $h harness: clang-14 with libFuzzer not available"
   fi
