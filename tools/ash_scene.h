@@ -2460,9 +2460,13 @@ static ashs_result ashs__commit(ashs_scene *sc, ashs__change *cs, int n, ashs_re
 {
     int k;
     if (r == ASHS_OK) r = ashs__recompile(sc);
-    for (k = r == ASHS_OK ? 0 : n - 1; r == ASHS_OK ? k < n : k >= 0; k += r == ASHS_OK ? 1 : -1) {
-        if (cs[k].entry >= 0) ashs__finish_change(sc->doc, &cs[k], r == ASHS_OK);
-        else if (cs[k].entry == -1) sc->doc->nsec = cs[k].old_nsec;
+    if (r == ASHS_OK) { /* every change was staged */
+        for (k = 0; k < n; k++) ashs__finish_change(sc->doc, &cs[k], 1);
+        return ASHS_OK;
+    }
+    for (k = n - 1; k >= 0; k--) {
+        if (cs[k].entry >= 0) ashs__finish_change(sc->doc, &cs[k], 0);
+        else if (cs[k].entry == -1) sc->doc->nsec = cs[k].old_nsec; /* -2: taken back already */
     }
     return r;
 }

@@ -4,6 +4,7 @@
    (ASH_FUZZ_MAIN), a main replays files or directories of inputs (tests/fuzz/fuzz_main.h). */
 #define ADAPTIVE_SHEET_IMPLEMENTATION
 #include "adaptive_sheet.h"
+#include "tests/fuzz/fuzz_check.h"
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -32,17 +33,6 @@ static double take_value(cursor *c, double scale)
     case 4: return -scale;
     case 5: return 1e300;
     default: return scale * (double)(b % 97) / 48.0;
-    }
-}
-
-static void check_finite(ash_sheet *s)
-{
-    ash_view v = ash_get_view(s);
-    int k;
-    for (k = 0; k < v.count; k++) {
-        int i = v.index[k];
-        double sum = v.x[i] + v.y[i] + v.z[i] + v.vx[i] + v.vy[i] + v.vz[i];
-        if (!(sum == sum) || sum - sum != 0) abort(); /* a successful call left a non-finite value */
     }
 }
 
@@ -90,14 +80,13 @@ static void one_op(ash_sheet *s, cursor *c, int *steps)
     default: {
         double p[3];
         r = ash_sample(s, take_value(c, 1), take_value(c, 1), p, NULL);
-        if (r == ASH_OK && !(p[0] == p[0])) abort();
+        fz_check(r != ASH_OK || p[0] == p[0]);
         r = ASH_OK;
         break;
     }
     }
-    if (r != ASH_OK && ash_state_hash(s) != h && op != 0 && op != 1) abort(); /* a failed call changed the state */
-    if (r != ASH_OK && (op == 0 || op == 1) && ash_state_hash(s) != h) abort();   /* a failed step was not rolled back */
-    if (r == ASH_OK) check_finite(s);
+    fz_check(r == ASH_OK || ash_state_hash(s) == h); /* a failed call (a step: rolled back) left the state alone */
+    if (r == ASH_OK) fz_check_finite(s); /* a successful call left every value finite */
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
