@@ -3830,7 +3830,7 @@ static void ash__point_vs_body(ash_sheet *s, ash__buf *b, size_t i, ash__body *b
         if (!ash__box_has(sh->box, x, th)) continue;
         s->stats.collision_tests++;
         d = ash__shape_distance(sh, x, th, n);
-        if (!(d < th)) continue;
+        if (!(d < th * (1.0 + 1e-9))) continue; /* resting at the thickness (where the push-out left it) keeps its friction */
         if (!respond) {
             bd->ma += s->density * ash__point_area(s, i);
             bd->mm += s->g.mass[i];

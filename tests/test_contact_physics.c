@@ -111,15 +111,13 @@ static const char *cp_integrator_name(ash_integrator i)
    would: 0.225 m from rest on 40 deg and 0.092 m moving on 24 deg, explicit Euler; with
    mu_s = mu_k = 0.3 it slides 0.65 m from rest on 24 deg.)
 
-   FAILS ON TODAY'S CODE, explicit Euler's stick case (a library bug; the test is left as it is
-   for the lead to decide): at rest on 24 deg the explicit block slides 0.57 m in 1 s, nearly
-   the 0.65 m of sliding at mu_k. ash__contact_velocity applies no friction at all when the
-   point does not approach the body in that sub-step (vn >= 0). Explicit Euler's resting points
-   alternate between sub-steps with an approach and sub-steps without one (the push-out leaves
-   them at the thickness, and their neighbours' springs cancel the approach of some sub-steps),
-   so tangential velocity from the springs builds up unopposed until it exceeds mu_s times one
-   sub-step's normal impulse; from then on only mu_k acts. Measured on this 3 x 3 block: it
-   sticks up to 20 deg and slides at 21-25 and 28-30 deg; a 5 x 5 block slides from 20 deg. */
+   This test found a library bug, now fixed: under explicit Euler the block at rest on 24 deg
+   slid 0.57 m in 1 s, nearly the 0.65 m of sliding at mu_k. A resting point pushed out to
+   exactly the thickness was not in contact at the next sub-step (d < thickness failed by
+   rounding), so the velocity its springs and the slope gave it built up without friction until
+   it exceeded mu_s times one sub-step's normal impulse. A point at the thickness now counts as
+   touching (ash__point_vs_body). Measured before the fix on this 3 x 3 block: it stuck up to
+   20 deg and slid at 21-25 and 28-30 deg; a 5 x 5 block slid from 20 deg. */
 static void coulomb_friction_sticks_between_the_angles_and_slides_at_mu_k(void)
 {
     const double mus = 0.6, muk = 0.3, tol = 0.15;
