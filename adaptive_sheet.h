@@ -10,7 +10,7 @@
    before you include this file in *one* C or C++ file to create the implementation.
 
    QUICK START
-       ash_desc d = ash_desc_default();          // the paper's 10 x 10 sheet, S = 25, dS = 15
+       ash_desc d = ash_desc_default();          // a 10 x 10 cloth; ash_desc_paper(): the paper's
        ash_sheet *sheet;
        if (ash_create(&d, &sheet) != ASH_OK) ...;
        ash_clamp(sheet, 0, 0, NULL, NULL);       // pin a corner where it is
@@ -512,10 +512,17 @@ typedef struct ash_spring {
 
 typedef struct ash_sheet ash_sheet;
 
-/* The paper's example sheet: 10 x 10 masses over 1 m x 1 m, S = 25, dS = 15, 3 levels
-   (73 x 73 at most), explicit Euler, the paper's refinement rule, gravity along -z: every
-   field at its table default (ash_desc_field). */
+/* The recommended cloth: a 10 x 10 sheet of 1 m x 1 m and 100 g/m^2 that may refine to 73 x 73
+   (S = 25, dS = 15, 3 levels), the consistent rule (mass and stiffness per area kept at every
+   level), bending of a light cotton (0.1 gf cm^2/cm: folds of its 2.2 cm bending length, so
+   refinement converges), symplectic Euler with each level at its own rate, and coarsening
+   (in contact too); gravity along -z. Every field is at its table default (ash_desc_field). */
 ASHDEF ash_desc ash_desc_default(void);
+
+/* The paper's model, one switch away: ash_desc_default() with the paper's refinement rule
+   (equal particle masses, stiffness doubled per level), forward Euler, no bending and no
+   coarsening, as Hutchinson, Preston and Hewitt simulate it (examples/fig*.ini say the same). */
+ASHDEF ash_desc ash_desc_paper(void);
 
 /* Checks desc exactly as ash_create does and returns the result; msg (cap bytes, may be NULL)
    receives the reason, which begins with the field it is about and names the rule, the unit
@@ -1878,6 +1885,8 @@ static double ash__bend_stiffness_bound(const ash_desc *d, int l)
            (10.0 / (hu * hu * hu * hu) + 10.0 / (hv * hv * hv * hv) + 2.0 / (hu * hu * hv * hv));
 }
 
+#define ASH__LATTICE_W2 12.5 /* the consistent rule's largest w^2, in k / (level-l cell mass) */
+
 /* Is level-0 sub-step dt inside the integrator's stability region at every level? For a mode
    of frequency w and damping rate g = (c/k) w^2 (dashpots along the springs), forward Euler
    needs dt < c/k and w^2 dt (2 c/k - dt) < 4; symplectic Euler needs w^2 dt (dt + 2 c/k) < 4
@@ -1896,14 +1905,29 @@ static int ash__stable_at(const ash_desc *d, double dt0)
         if (d->rule == ASH_RULE_PAPER) {
             ksum = 8.0 * d->stiffness * ldexp(1.0, l);
             m = m_paper;
+            w2 = 2.0 * ksum / m;
         } else {
-            /* the worst lumped mass: at a patch border a mass can be the corner of a single leaf
-               (a quarter cell) and still feel all 8 springs */
-            ksum = 8.0 * d->stiffness;
-            m = m_cell * 0.25 * ldexp(1.0, -2 * l);
+            /* Symplectic Euler: the lattice's largest w^2 itself, not Gershgorin's 64 k / m_l
+               for a quarter-cell mass feeling all 8 springs: over uniform sheets and random
+               refinements (corners and edges refined too) the largest eigenvalue of M^-1 K,
+               found by power iteration in development, is 11.34 k / m_l at a sheet's corner (a
+               quarter-cell mass on 3 springs), 7.9-10.8 elsewhere, 11.8 with 10 % stretch; 12.5
+               bounds them, and tests/test_multirate.c checks both sides (stable at the automatic
+               count, not at three quarters of it). Forward Euler keeps Gershgorin's margin: a
+               stretched sheet's transverse modes have stiffness but no dashpot, which forward
+               Euler amplifies (examples/crease_lift.ini diverges at step 26 on the lattice
+               bound's 11 sub-steps; bench_limits finds 14 the smallest stable count). Multirate
+               stepping pays at level borders: an undamped free sheet with a patch refined by
+               two or three levels gains energy steadily at up to 1.5 and 2 times the uniform
+               sheet's smallest stable count (the resonance of asynchronous integrators), so the
+               sub-step shrinks by 1 + (levels a sheet can span) / 3 (tests/test_bending.c's
+               crumpled sheet and tests/test_multirate.c check it over 10,000 sub-steps). */
+            double border = 1.0 + (d->max_level - (d->coarsen ? 0 : d->start_level)) / 3.0;
+            m = m_cell * ldexp(1.0, -2 * l);
+            w2 = (it->pending ? 64.0 : ASH__LATTICE_W2 * border * border) * d->stiffness / m;
         }
-        wb2 = ash__bend_stiffness_bound(d, l) / m;
-        w2 = 2.0 * ksum / m + wb2;
+        wb2 = ash__bend_stiffness_bound(d, l) / (d->rule == ASH_RULE_PAPER ? m : 0.25 * m);
+        w2 += wb2;
         tau = d->damping / d->stiffness * (d->rule == ASH_RULE_PAPER ? 1.0 : ldexp(1.0, -l));
         if (!(d->drag * dt < 1.0)) return 0; /* drag alone: |1 - drag dt| < 1, with margin */
         if (!it->stable(w2, dt, tau)) return 0;
@@ -6381,6 +6405,10 @@ ASHDEF ash_result ash_step(ash_sheet *s)
     {#member, ASH_FIELD_##type, offsetof(ash_desc, member), flags, lo, hi, file_lo, file_hi, unit, {d0, d1, d2}, \
      names, section, key, doc}
 #define ASH__INF HUGE_VAL
+/* The default cloth's bending rigidity, N m: 0.1 gf cm^2/cm, inside the 0.01-0.3 gf cm^2/cm that
+   Kawabata's KES-FB2 bending tester gives for apparel fabrics; with the default 100 g/m^2 its
+   bending length (B / w)^(1/3) is 2.2 cm, a light cotton's on Peirce's cantilever (1-5 cm). */
+#define ASH__CLOTH_BENDING 9.807e-6
 
 static const char *const ash__rule_names[] = {"paper", "consistent", NULL};
 static const char *const ash__integrator_names[] = {"explicit", "symplectic", "implicit", NULL};
@@ -6413,7 +6441,7 @@ static const ash_desc_field ash__desc_fields[] = {
                "level-0 dashpot c along each spring"),
     ASH__FIELD(gravity, VEC3, 0, -ASH__INF, ASH__INF, -1e6, 1e6, "m/s^2", 0, 0, -9.81, NULL, "sheet", "gravity",
                "gravitational acceleration"),
-    ASH__FIELD(bending, REAL, 0, 0, ASH__INF, 0, 1e6, "N m", 0, 0, 0, NULL, "sheet", "bending",
+    ASH__FIELD(bending, REAL, 0, 0, ASH__INF, 0, 1e6, "N m", ASH__CLOTH_BENDING, 0, 0, NULL, "sheet", "bending",
                "bending rigidity per unit width B (THE MODEL, Bending); 0: none, the paper's membrane"),
     ASH__FIELD(drag, REAL, 0, 0, ASH__INF, 0, 1e6, "1/s", 0, 0, 0, NULL, "sheet", "drag",
                "air drag per unit mass: force -drag m v"),
@@ -6433,7 +6461,7 @@ static const ash_desc_field ash__desc_fields[] = {
                "refine the whole sheet to this level at create, <= max_level"),
     ASH__FIELD(adaptive, BOOL, 0, -ASH__INF, ASH__INF, 0, 1, "", 1, 0, 0, NULL, "adaptivity", "adaptive",
                "the split condition refines (off: only explicit refinement)"),
-    ASH__FIELD(coarsen, BOOL, 0, 0, 1, 0, 1, "", 0, 0, 0, NULL, "adaptivity", "coarsen",
+    ASH__FIELD(coarsen, BOOL, 0, 0, 1, 0, 1, "", 1, 0, 0, NULL, "adaptivity", "coarsen",
                "remove refined patches that stay flat (THE MODEL, Coarsening); off is the paper's behaviour"),
     ASH__FIELD(unsplit_angle, REAL, ASH_FIELD_IF_COARSEN, 0, ASH__INF, 0, 180, "deg", 10, 0, 0, NULL, "adaptivity", "unsplit_angle",
                "U: a level-l patch is flat while its angles are below U + l dS; < split_angle"),
@@ -6441,11 +6469,11 @@ static const ash_desc_field ash__desc_fields[] = {
                "consecutive flat steps before a patch is removed"),
     ASH__FIELD(coarsen_lookahead, INT, ASH_FIELD_IF_COARSEN, 0, 65535, 0, 65535, "", 10, 0, 0, NULL, "adaptivity",
                "coarsen_lookahead", "a patch goes only if it would still pass the split test this many steps ahead; 0: off"),
-    ASH__FIELD(coarsen_in_contact, BOOL, ASH_FIELD_IF_COARSEN, 0, 1, 0, 1, "", 0, 0, 0, NULL, "adaptivity", "coarsen_in_contact",
+    ASH__FIELD(coarsen_in_contact, BOOL, ASH_FIELD_IF_COARSEN, 0, 1, 0, 1, "", 1, 0, 0, NULL, "adaptivity", "coarsen_in_contact",
                "a patch near a body may go when the coarse surface stays outside every body"),
-    ASH__FIELD(rule, ENUM, 0, 0, ASH_RULE_COUNT - 1, 0, ASH_RULE_COUNT - 1, "", 0, 0, 0, ash__rule_names, "adaptivity", "rule",
+    ASH__FIELD(rule, ENUM, 0, 0, ASH_RULE_COUNT - 1, 0, ASH_RULE_COUNT - 1, "", ASH_RULE_CONSISTENT, 0, 0, ash__rule_names, "adaptivity", "rule",
                "paper: equal masses, stiffness doubled per level; consistent: mass and stiffness per area kept"),
-    ASH__FIELD(integrator, ENUM, 0, 0, ASH_INTEGRATOR_COUNT - 1, 0, ASH_INTEGRATOR_COUNT - 1, "", 0, 0, 0,
+    ASH__FIELD(integrator, ENUM, 0, 0, ASH_INTEGRATOR_COUNT - 1, 0, ASH_INTEGRATOR_COUNT - 1, "", ASH_SYMPLECTIC_EULER, 0, 0,
                ash__integrator_names, "solver", "integrator", "explicit (forward), symplectic or implicit (backward) Euler"),
     ASH__FIELD(check_stability, BOOL, 0, -ASH__INF, ASH__INF, 0, 1, "", 1, 0, 0, NULL, "solver", "check_stability",
                "refuse a sub-step above the explicit stability bound"),
@@ -6502,6 +6530,17 @@ ASHDEF ash_desc ash_desc_default(void)
     int i;
     memset(&d, 0, sizeof d);
     for (i = 0; i < ASH__DESC_FIELDS; i++) ash_desc_set(&d, &ash__desc_fields[i], ash__desc_fields[i].def);
+    return d;
+}
+
+ASHDEF ash_desc ash_desc_paper(void)
+{
+    ash_desc d = ash_desc_default();
+    d.rule = ASH_RULE_PAPER;
+    d.integrator = ASH_EXPLICIT_EULER;
+    d.bending = 0;
+    d.coarsen = 0;
+    d.coarsen_in_contact = 0;
     return d;
 }
 

@@ -26,7 +26,7 @@ static void kc_force(void *user, double u, double v, double m, const double *pos
    with coincident ends). Returns the state hash mixed with the spring count and sub-steps. */
 static uint64_t kc_run(int scene, ash_rule rule, ash_integrator integ, int general, int64_t *substeps)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     uint64_t h;
     int i, steps = 6;
@@ -79,7 +79,7 @@ static int kc_fast_matches_general(void)
 
 int main(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     ash_view v;
     int i, k;

@@ -5,7 +5,7 @@
 
 int main()
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s = nullptr;
     if (ash_create(&d, &s) != ASH_OK) return 1;
     if (ash_refine_region(s, 0.4, 0.4, 0.6, 0.6, 2) != ASH_OK) return 2;

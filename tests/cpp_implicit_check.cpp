@@ -5,7 +5,7 @@
 
 int main()
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     d.integrator = ASH_IMPLICIT_EULER;
     ash_sheet *s = nullptr;
     if (ash_create(&d, &s) != ASH_OK) return 1;

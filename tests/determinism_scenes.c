@@ -87,7 +87,7 @@ static uint64_t det_run_scene(const char *path, int *steps)
 /* tests/test_determinism.c's reference: the default sheet clamped at two corners. */
 static uint64_t det_run_reference(ash_rule rule, int steps)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     uint64_t h;
     int k;

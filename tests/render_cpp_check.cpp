@@ -9,7 +9,7 @@
 
 int main()
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s = nullptr;
     if (ash_create(&d, &s) != ASH_OK) return 1;
     ash_mesh m;

@@ -83,7 +83,7 @@ typedef struct sheet_fx { ash_sheet *s; ash_mesh m; } sheet_fx;
 /* A flat sheet over [0,1]^2 at z = 0 (the default desc), optionally refined in the middle. */
 static int make_sheet(sheet_fx *f, int n, int refine_level)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     d.nx = d.ny = n;
     memset(f, 0, sizeof *f);
     if (ash_create(&d, &f->s) != ASH_OK) return 0;
@@ -114,7 +114,7 @@ static void free_body_tris(body_tris *b)
    body is refused, has no triangles or memory runs out. */
 static int shape_triangles(const ash_shape *sh, int segments, body_tris *b)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_body_desc bd = ash_body_desc_default();
     ash_sheet *s = NULL;
     int id = -1, k, ok;

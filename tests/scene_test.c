@@ -199,7 +199,7 @@ static const bad_case value_cases[] = {
     {"clamp range empty", VALID_HEAD "[clamp]\ni = 5..2\nj = 0\n", 0, ASHS_ERR_RANGE, 6, 5, "is empty", NULL},
     {"circle without radius", VALID_HEAD "[clamp]\ni = 0\nj = 0\npath = circle\n", 0, ASHS_ERR_MISSING, 8, 8, "path_radius", NULL},
     {"unstable explicit step", VALID_HEAD "[solver]\nsubsteps = 1\n", 0, ASHS_ERR_RANGE, 6, 12, "stability bound", NULL},
-    {"no damping, explicit", "[sheet]\ndamping = 0\n[run]\nsteps = 1\n", 0, ASHS_ERR_RANGE, 2, 11, "without damping", NULL},
+    {"no damping, explicit", "[sheet]\ndamping = 0\n[solver]\nintegrator = explicit\n[run]\nsteps = 1\n", 0, ASHS_ERR_RANGE, 2, 11, "without damping", NULL},
     {"parallel axes", "[sheet]\naxis_u = 1 0 0\naxis_v = 2 0 0\n[run]\nsteps = 1\n", 0, ASHS_ERR_RANGE, 3, 10, "parallel", NULL},
     {"camera at its target", VALID_HEAD "[camera]\neye = 1 1 1\ntarget = 1 1 1\n", 0, ASHS_ERR_RANGE, 7, 10, "must differ from eye", NULL},
     {"coplanar hull", VALID_HEAD "[hull]\npoints = 0 0 0  1 0 0  0 1 0  1 1 0\n", 0, ASHS_ERR_RANGE, 6, 10, "coplanar", NULL},

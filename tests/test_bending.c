@@ -13,7 +13,7 @@
 /* A sheet over [0,1]^2 with nothing but bending (and springs, which a bend does not need). */
 static ash_desc bending_sheet(int nx, int level, double B)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     d.nx = d.ny = nx;
     d.rule = ASH_RULE_CONSISTENT;
     d.bending = B;
@@ -113,7 +113,7 @@ static int cantilever(double l_over_c, int level, ash_integrator integ, double c
 {
     const double B = 1e-5, rho = 0.1, w = rho * 9.81, c = cbrt(B / w), l = l_over_c * c, h0 = l / 4;
     const double hl = h0 * ldexp(1.0, -level);
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     ash_view v;
     double edge[2][2] = {{0, 0}, {0, 0}}, tip[2] = {0, 0};
@@ -294,7 +294,7 @@ static void rotated_frames_agree(void)
     double worst = 0;
     int f, k, q;
     for (f = 0; f < 2; f++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         d.rule = ASH_RULE_CONSISTENT;
         d.bending = 2e-5;
         d.integrator = ASH_SYMPLECTIC_EULER;
@@ -344,7 +344,7 @@ static void bad_bending_is_refused_naming_the_field(void)
     const double bad[4] = {-1e-5, 0.0 / 0.0, 1.0 / 0.0, -1.0 / 0.0};
     int k;
     for (k = 0; k < 4; k++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s = (ash_sheet *)&d; /* must come back NULL */
         char msg[256];
         ash_result r, want = k == 0 ? ASH_ERR_RANGE : ASH_ERR_NOT_FINITE;

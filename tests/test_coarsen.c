@@ -19,7 +19,7 @@ static void lift_box_path(void *user, double t, double pos[3], double quat[4])
 
 static ash_sheet *crease_lift_sheet(ash_rule rule, int coarsen)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_body_desc bd = ash_body_desc_default();
     ash_shape sh;
     ash_sheet *s;
@@ -67,7 +67,7 @@ static void creased_then_flat_sheet_returns_to_its_unrefined_points(void)
    angle and a non-uniform velocity, so a removal has both momentum and shape to hand back. */
 static ash_sheet *bumped_sheet(ash_rule rule, int coarsen)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     ash_view v;
     int k;
@@ -219,7 +219,7 @@ static void a_patch_refined_again_inside_its_window_is_a_thrash_cycle(void)
    stay. Returns the thrash cycles. */
 static int64_t thrash_of_a_rising_middle(int lookahead, int *removed_while_rising)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     ash_view v;
     int k, m;
@@ -269,7 +269,7 @@ static void a_fold_on_its_way_is_seen_before_the_patch_goes(void)
 /* A clamp keeps its patch: the refined corner round a clamped mass stays. */
 static void a_clamped_centre_is_never_coarsened(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     ash_view v;
     int k, kept = 0;
@@ -292,7 +292,7 @@ static void a_clamped_centre_is_never_coarsened(void)
 /* A sheet at rest on a table keeps its refinement where it touches (a contact needs it). */
 static void a_patch_in_contact_is_never_coarsened(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_body_desc bd = ash_body_desc_default();
     ash_shape plane;
     ash_sheet *s;
@@ -318,7 +318,7 @@ static void a_patch_in_contact_is_never_coarsened(void)
    only have the feature test refine it again (a thrash cycle every window). */
 static void a_patch_near_a_refining_feature_is_never_coarsened(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_body_desc bd = ash_body_desc_default();
     ash_shape box;
     ash_sheet *s;
@@ -361,7 +361,7 @@ static double not_a_number(void)
    (tests/test_determinism.c) gives its stored hash with nonsense in them. */
 static void off_by_default_leaves_the_stored_hash(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     uint64_t h;
     int i;
@@ -399,7 +399,7 @@ static void bad_coarsening_parameters_are_refused(void)
     cases[2].unsplit = not_a_number();
     cases[3].unsplit = 1e300 * 1e300;
     for (c = 0; c < sizeof cases / sizeof cases[0]; c++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s = (ash_sheet *)&d; /* must come back NULL */
         ash_result r;
         d.coarsen = cases[c].coarsen;
@@ -412,7 +412,7 @@ static void bad_coarsening_parameters_are_refused(void)
         ENSURE(s == NULL);
     }
     {   /* the edges that are allowed */
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         d.coarsen = 1; d.unsplit_angle = 0; d.coarsen_steps = 65535; d.coarsen_lookahead = 65535;
         ENSURE_OK(ash_create(&d, &s));

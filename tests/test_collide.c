@@ -32,7 +32,7 @@ static void sheet_rests_on_a_box(void)
 {
     int start;
     for (start = 0; start <= 2; start += 2) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         double worst = 0, ke_max_late = 0, top = 0.3, c[3];
         int k;
@@ -67,7 +67,7 @@ static void adaptive_sheet_on_a_box(void)
 {
     int rule;
     for (rule = 0; rule < 2; rule++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         double worst = 0, ke_max_late = 0, top = 0.3;
         int k;
@@ -113,7 +113,7 @@ static void poles_do_not_tunnel(void)
 {
     int fast;
     for (fast = 0; fast < 2; fast++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         ash_view v;
         double zmin = 1e9, p[3], held = 1e9;
@@ -162,7 +162,7 @@ static void poles_do_not_tunnel(void)
    beside a pole's top was thrown across the tip and the energy rose from 14.7 J to 67 J. */
 static void poles_never_add_energy(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     double e0, top = -1e300, ke, pe, el, p[3];
     int k, q, steps = 120;
@@ -197,7 +197,7 @@ static void section5_momentum_independent_of_refinement(void)
         double dp[2];
         int refined;
         for (refined = 0; refined < 2; refined++) {
-            ash_desc d = ash_desc_default();
+            ash_desc d = ash_desc_paper();
             ash_sheet *s;
             ash_shape sh;
             ash_body_desc b = ash_body_desc_default();
@@ -233,7 +233,7 @@ static void section5_momentum_independent_of_refinement(void)
    conserved through the impact. */
 static void two_way_coupling_conserves_momentum(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     ash_shape sh;
     ash_body_desc b = ash_body_desc_default();
@@ -276,7 +276,7 @@ static void friction_on_a_slope(void)
     double angles[2] = {15, 35};
     int t;
     for (t = 0; t < 2; t++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         ash_shape sh;
         ash_body_desc b = ash_body_desc_default();
@@ -309,7 +309,7 @@ static void friction_on_a_slope(void)
 /* A scene without bodies never enters the collision code. */
 static void no_bodies_no_collision_work(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     int k;
     ENSURE_OK(ash_create(&d, &s));
@@ -330,7 +330,7 @@ static void paddle_path(void *user, double t, double pos[3], double q[4])
 
 static void kinematic_body_pushes_the_sheet(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     ash_shape sh;
     ash_body_desc b = ash_body_desc_default();
@@ -371,7 +371,7 @@ static void feature_refinement_near_a_pole(void)
 {
     int on;
     for (on = 0; on < 2; on++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         ash_view v;
         int k, near = 0, far = 0;

@@ -37,7 +37,7 @@ static ash_result cp_add_slope(ash_sheet *s, double a, double mus, double muk, d
    from it, centred on the origin: no bending, so it moves as a block. */
 static ash_desc cp_block_on_slope(double a)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     int k;
     d.nx = d.ny = 3;
     d.size_x = d.size_y = 0.1;
@@ -174,7 +174,7 @@ static void restitution_returns_e_of_the_impact_speed(void)
     const double es[3] = {0.0, 0.5, 1.0}, h0 = 0.2;
     int t;
     for (t = 0; t < 3; t++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         ash_shape sh;
         ash_body_desc b = ash_body_desc_default();
@@ -222,7 +222,7 @@ static void resting_height_is_the_thickness(void)
     const double th[2] = {0.005, 0.02};
     int t;
     for (t = 0; t < 2; t++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         ash_shape sh;
         ash_body_desc b = ash_body_desc_default();
@@ -271,7 +271,7 @@ static void level1_crease_splits_above_s_plus_ds_only(void)
     int rule, t;
     for (rule = 0; rule < 2; rule++)
         for (t = 0; t < 2; t++) {
-            ash_desc d = ash_desc_default();
+            ash_desc d = ash_desc_paper();
             ash_sheet *s;
             ash_view v;
             double tn = tan(cp_rad(bend[t])), ang;
@@ -323,7 +323,7 @@ static void masses_created_on_a_moving_sheet_take_its_velocity(void)
     const double V[3] = {0.25, -0.125, 0.5};
     int rule;
     for (rule = 0; rule < 2; rule++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         ash_view v;
         int k, phase, created = 0, before = 0, wrong = 0;
@@ -383,7 +383,7 @@ static double cp_random(uint64_t *state)
    1.04 of it. */
 static void refined_sheet_keeps_momentum_under_the_consistent_rule(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     ash_view v;
     uint64_t seed = 12345;

@@ -26,7 +26,7 @@ static void grid_indexing_round_trips(void)
 
 static void level_bytes_after_create(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     ash__grid *g;
     int i, j, active = 0, inactive = 0, outside = 0;
@@ -122,7 +122,7 @@ static void tree_depth_is_logarithmic(void)
 
 static void levels_and_lists_after_refinement(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     int k, l;
     d.nx = d.ny = 5;
@@ -148,7 +148,7 @@ static void levels_and_lists_after_refinement(void)
    springs the border rules promise. */
 static void figure3_single_refinement(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     ash__grid *g;
     ash_spring sp[400];
@@ -186,7 +186,7 @@ static void figure3_single_refinement(void)
    or level, and the state hash does not change. */
 static void regeneration_preserves_every_bit(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     int k, n, i, j;
     uint64_t h0;
@@ -237,7 +237,7 @@ static void border_rules(void)
 {
     int rule;
     for (rule = 0; rule < 2; rule++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         size_t c;
         double a0[3], a1[3], m0, m1, vmax = 0;
@@ -293,7 +293,7 @@ static void ccd_cross_check(void)
 {
     ash_shape box, hull;
     ash_body_desc b;
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     double pts[8 * 3], worst_box = 0, worst_nan = 0;
     unsigned r = 99;

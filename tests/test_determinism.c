@@ -10,7 +10,7 @@
 
 static uint64_t run_reference(ash_rule rule)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     uint64_t h;
     int i;

@@ -36,7 +36,7 @@ static void create_rejects_non_finite_and_out_of_range(void)
     ENSURE(ash_create(NULL, &s) == ASH_ERR_NULL);
     for (field = 0; field < 14; field++)
         for (v = 0; v < 3; v++) {
-            ash_desc d = ash_desc_default();
+            ash_desc d = ash_desc_paper();
             double *f[14];
             f[0] = &d.size_x; f[1] = &d.size_y; f[2] = &d.mass; f[3] = &d.stiffness; f[4] = &d.damping;
             f[5] = &d.time_step; f[6] = &d.split_angle; f[7] = &d.split_angle_step; f[8] = &d.thickness;
@@ -50,7 +50,7 @@ static void create_rejects_non_finite_and_out_of_range(void)
         struct { const char *what; int code; } cases[16];
         int n = 0, k;
         for (k = 0; k < 13; k++) {
-            ash_desc d = ash_desc_default();
+            ash_desc d = ash_desc_paper();
             switch (k) {
             case 0: d.mass = -1; cases[n].code = ASH_ERR_RANGE; cases[n].what = "negative mass"; break;
             case 1: d.mass = 0; cases[n].code = ASH_ERR_RANGE; cases[n].what = "zero mass"; break;
@@ -79,7 +79,7 @@ static void create_rejects_non_finite_and_out_of_range(void)
 
 static void sheet_calls_reject_bad_input_and_keep_state(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     uint64_t h;
     double nanv = nan(""), p[3] = {0, 0, 0}, q[3];
@@ -202,7 +202,7 @@ static int spoil_body(int k, ash_body_desc *b, ash_shape *sh, body_case *c)
    state nor its bodies change. */
 static void bodies_reject_bad_input_and_keep_state(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     ash_body_desc good = ash_body_desc_default();
     ash_shape box;
@@ -262,7 +262,7 @@ static void bodies_reject_bad_input_and_keep_state(void)
 static void huge_bodies_do_not_break_the_step(void)
 {
     static double huge[12];
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     ash_body_desc b = ash_body_desc_default();
     ash_shape sh;
@@ -306,7 +306,7 @@ static void huge_bodies_do_not_break_the_step(void)
    zero answer) and changes nothing. */
 static void wrong_order_and_null_calls(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s = NULL, *none = NULL;
     ash_mesh m;
     ash_view v;
@@ -340,7 +340,7 @@ static void wrong_order_and_null_calls(void)
     ash_mesh_free(none, &m);
     ash_destroy(none);
     /* on a live sheet */
-    d = ash_desc_default();
+    d = ash_desc_paper();
     ENSURE_OK(ash_create(&d, &s));
     for (k = 0; k < 4; k++) ENSURE_OK(ash_step(s));
     h = ash_state_hash(s);
@@ -373,7 +373,7 @@ static void wrong_order_and_null_calls(void)
    undisturbed one does. */
 static void rejected_calls_leave_no_trace_in_the_run(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *a, *b;
     ash_body_desc bd = ash_body_desc_default();
     ash_shape sh;
@@ -405,7 +405,7 @@ static void rejected_calls_leave_no_trace_in_the_run(void)
    non-finite value is rolled back and reported. */
 static void diverging_step_is_rolled_back(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     int k;
     uint64_t h = 0;
@@ -446,7 +446,7 @@ static void allocation_failure_everywhere(void)
     int failures = 0, done = 0;
     for (n = 0; n < MAX_INJECTIONS && !done; n++) {
         fail_alloc fa = {0, 0, 0};
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s = NULL;
         ash_result r;
         fa.countdown = n;
@@ -461,7 +461,7 @@ static void allocation_failure_everywhere(void)
     test_note("create: %ld allocations, each failed once", n);
     for (n = 0, done = 0; n < MAX_INJECTIONS && !done; n++) {
         fail_alloc fa = {-1, 0, 0};
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s = NULL;
         ash_result r;
         uint64_t h;
@@ -491,7 +491,7 @@ static void allocation_failure_everywhere(void)
     test_note("refinement with regeneration: %ld allocations, each failed once", n);
     for (n = 0, done = 0; n < MAX_INJECTIONS && !done; n++) {
         fail_alloc fa = {-1, 0, 0};
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s = NULL;
         ash_result r = ASH_OK;
         uint64_t h = 0;
@@ -527,7 +527,7 @@ static void allocation_failure_in_bodies_and_mesh(void)
     for (stage = 0; stage < 3; stage++) {
         for (n = 0, done = 0; n < MAX_INJECTIONS && !done; n++) {
             fail_alloc fa = {-1, 0, 0};
-            ash_desc d = ash_desc_default();
+            ash_desc d = ash_desc_paper();
             ash_sheet *s = NULL;
             ash_body_desc b = ash_body_desc_default();
             ash_shape sh[2];
@@ -590,7 +590,7 @@ static void allocation_failure_in_bodies_and_mesh(void)
    documented values. */
 static void desc_table_describes_the_struct(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_default(), p = ash_desc_paper();
     int i, j, n = ash_desc_field_count();
     ENSURE(n > 20 && ash_desc_field_at(-1) == NULL && ash_desc_field_at(n) == NULL);
     ENSURE(ash_desc_field_named("no_such_field") == NULL && ash_desc_field_named(NULL) == NULL);
@@ -620,10 +620,17 @@ static void desc_table_describes_the_struct(void)
     ENSURE(d.nx == 10 && d.ny == 10 && d.size_x == 1 && d.size_y == 1 && d.mass == 0.1 && d.stiffness == 100);
     ENSURE(d.damping == 0.2 && d.gravity[2] == -9.81 && d.axis_u[0] == 1 && d.axis_v[1] == 1 && d.drag == 0);
     ENSURE(d.time_step == 1.0 / 60.0 && d.substeps == 0 && d.split_angle == 25 && d.split_angle_step == 15);
-    ENSURE(d.max_level == 3 && d.initial_room == 2 && d.start_level == 0 && d.adaptive == 1 && d.coarsen == 0);
+    ENSURE(d.max_level == 3 && d.initial_room == 2 && d.start_level == 0 && d.adaptive == 1 && d.coarsen == 1);
     ENSURE(d.unsplit_angle == 10 && d.coarsen_steps == 30 && d.coarsen_lookahead == 10 && d.check_stability == 1);
-    ENSURE(d.rule == ASH_RULE_PAPER && d.integrator == ASH_EXPLICIT_EULER && d.thickness == 0.005);
+    ENSURE(d.rule == ASH_RULE_CONSISTENT && d.integrator == ASH_SYMPLECTIC_EULER && d.thickness == 0.005);
+    ENSURE(d.bending == 9.807e-6 && d.coarsen_in_contact == 1);
     ENSURE(d.force == NULL && d.allocator.alloc == NULL && d.log == NULL && d.clock == NULL);
+    /* the paper's model: the same sheet with the paper's rule, forward Euler, no bending, no coarsening */
+    ENSURE(p.rule == ASH_RULE_PAPER && p.integrator == ASH_EXPLICIT_EULER && p.bending == 0 && p.coarsen == 0 &&
+           p.coarsen_in_contact == 0);
+    p.rule = d.rule; p.integrator = d.integrator; p.bending = d.bending; p.coarsen = d.coarsen;
+    p.coarsen_in_contact = d.coarsen_in_contact;
+    ENSURE(memcmp(&p, &d, sizeof d) == 0);
     test_note("%d desc fields, defaults as documented", n);
 }
 
@@ -646,7 +653,7 @@ static void desc_check_refuses_each_bound(void)
         const ash_desc_field *f = ash_desc_field_at(i);
         int comps = f->type == ASH_FIELD_VEC3 ? 3 : 1;
         for (k = 0; k < 4; k++) {
-            ash_desc d = ash_desc_default();
+            ash_desc d = ash_desc_paper();
             double v[3], bad;
             ash_result want = ASH_ERR_RANGE;
             if (k == 0) { if (!(f->lo > -HUGE_VAL)) continue; bad = (f->flags & ASH_FIELD_LO_OPEN) ? f->lo : f->lo - 1; }
@@ -685,31 +692,31 @@ static void desc_check_rules_across_fields(void)
     ash_desc d;
     ash_sheet *s = NULL;
     char msg[256], logged[256];
-    d = ash_desc_default(); d.stiffness = -100;
+    d = ash_desc_paper(); d.stiffness = -100;
     ENSURE(ash_desc_check(&d, msg, sizeof msg) == ASH_ERR_RANGE && strcmp(msg, "desc.stiffness must be > 0 N/m (got -100)") == 0);
-    d = ash_desc_default(); d.axis_u[0] = 2;
+    d = ash_desc_paper(); d.axis_u[0] = 2;
     ENSURE(desc_fails(&d, ASH_ERR_RANGE, "desc.axis_u ", "unit vector", NULL, msg));
-    d = ash_desc_default(); d.start_level = 4;
+    d = ash_desc_paper(); d.start_level = 4;
     ENSURE(desc_fails(&d, ASH_ERR_RANGE, "desc.start_level ", "desc.max_level = 3", "(got 4)", msg));
-    d = ash_desc_default(); d.coarsen = 1; d.unsplit_angle = 25;
+    d = ash_desc_paper(); d.coarsen = 1; d.unsplit_angle = 25;
     ENSURE(desc_fails(&d, ASH_ERR_RANGE, "desc.unsplit_angle ", "desc.split_angle = 25 deg", "(got 25)", msg));
     d.coarsen = 0;
     ENSURE(ash_desc_check(&d, msg, sizeof msg) == ASH_OK);
-    d = ash_desc_default(); d.allocator.alloc = fa_alloc;
+    d = ash_desc_paper(); d.allocator.alloc = fa_alloc;
     ENSURE(desc_fails(&d, ASH_ERR_NULL, "desc.allocator", NULL, NULL, msg));
-    d = ash_desc_default(); d.nx = d.ny = 60000;
+    d = ash_desc_paper(); d.nx = d.ny = 60000;
     ENSURE(desc_fails(&d, ASH_ERR_SIZE, "desc.max_level", "2^31", NULL, msg));
-    d = ash_desc_default(); d.stiffness = 1e7; d.substeps = 1;
+    d = ash_desc_paper(); d.stiffness = 1e7; d.substeps = 1;
     ENSURE(desc_fails(&d, ASH_ERR_UNSTABLE, "desc.substeps", "stability bound", "explicit Euler", msg));
     d.check_stability = 0;
     ENSURE(ash_desc_check(&d, msg, sizeof msg) == ASH_OK);
-    d = ash_desc_default(); d.damping = 0;
+    d = ash_desc_paper(); d.damping = 0;
     ENSURE(desc_fails(&d, ASH_ERR_UNSTABLE, "desc.damping", "without damping", NULL, msg));
     d.integrator = ASH_SYMPLECTIC_EULER;
     ENSURE(ash_desc_check(&d, msg, sizeof msg) == ASH_OK);
     ENSURE(ash_desc_check(NULL, msg, sizeof msg) == ASH_ERR_NULL);
     ENSURE(ash_desc_check(&d, NULL, 0) == ASH_OK);
-    d = ash_desc_default(); d.mass = -1; d.log = log_into; d.log_user = logged; logged[0] = '\0';
+    d = ash_desc_paper(); d.mass = -1; d.log = log_into; d.log_user = logged; logged[0] = '\0';
     ENSURE(ash_create(&d, &s) == ASH_ERR_RANGE && s == NULL);
     ENSURE(ash_desc_check(&d, msg, sizeof msg) == ASH_ERR_RANGE);
     ENSURE_MSG(strcmp(logged, msg) == 0 && strstr(msg, "desc.mass must be > 0 kg (got -1)") == msg, "logged '%.200s', checked '%.200s'", logged, msg);

@@ -45,7 +45,7 @@ static void refinement_everywhere(void)
 {
     int rule;
     for (rule = 0; rule < 2; rule++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         double e0, emax;
         int rc;
@@ -74,7 +74,7 @@ static void refinement_everywhere(void)
 /* Repeated refinement at one spot up to the deepest supported level. */
 static void repeated_refinement_at_one_spot(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     double emax;
     int l;
@@ -95,7 +95,7 @@ static void repeated_refinement_at_one_spot(void)
    sheet of zero thickness folded onto itself. No NaN: springs without direction exert nothing. */
 static void coincident_points(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     ash_view v;
     double emax, p[3] = {0.3, 0.3, 0};
@@ -119,7 +119,7 @@ static void whip_path(void *u, double t, double pos[3])
    would diverge is refused with the state unchanged rather than returning NaN. */
 static void whipped_corner(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     double emax;
     int rc;
@@ -141,7 +141,7 @@ static void drop_on_pole_tip_and_degenerate_obstacles(void)
 {
     int scene;
     for (scene = 0; scene < 2; scene++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         ash_shape sh[2];
         ash_body_desc b = ash_body_desc_default();
@@ -175,7 +175,7 @@ static void drop_on_pole_tip_and_degenerate_obstacles(void)
 /* Extreme parameters: max_level 0 (no refinement possible), dS = 0, a huge split angle. */
 static void extreme_parameters(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     double emax;
     d.max_level = 0; d.split_angle = 0;
@@ -184,7 +184,7 @@ static void extreme_parameters(void)
     ENSURE(run_checked(s, 20, &emax) == 0);
     ENSURE(ash_get_stats(s).active_points == 100);
     ash_destroy(s);
-    d = ash_desc_default();
+    d = ash_desc_paper();
     d.split_angle = 1e6;
     ENSURE_OK(ash_create(&d, &s));
     ash_clamp(s, 0, 9, NULL, NULL);

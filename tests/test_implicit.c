@@ -28,7 +28,7 @@ static const char *solver_name(int cg) { return cg ? "CG" : "CHOLMOD"; }
 
 static ash_desc implicit_desc(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     d.integrator = ASH_IMPLICIT_EULER;
     d.substeps = 1;
     return d;
@@ -403,7 +403,7 @@ static void hard_stiff_k1e4(void)
 
 static void hard_step_10x_explicit_bound(void)
 {
-    ash_desc d = implicit_desc(), e = ash_desc_default();
+    ash_desc d = implicit_desc(), e = ash_desc_paper();
     double bound = ash_stable_substep(&e);
     d.time_step = 10.0 * bound;
     test_note("explicit bound %.4g s; implicit step %.4g s", bound, d.time_step);
@@ -431,7 +431,7 @@ static void hard_whipped_corner(void)
    difference must be small and halve with the step. */
 static double max_difference(ash_rule rule, int substeps, int refined, int steps)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *se, *si;
     ash_view ve, vi;
     double worst = 0;
@@ -471,7 +471,7 @@ static void agrees_with_explicit_at_small_steps(void)
 {
     int c;
     for (c = 0; c < 3; c++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         int n0, refined = c > 0;
         ash_rule rule = c == 2 ? ASH_RULE_CONSISTENT : ASH_RULE_PAPER;
@@ -858,7 +858,7 @@ static void implicit_allocation_failure(void)
 /* The implicit integrator is accepted with or without CHOLMOD, and substeps = 0 means 1. */
 static void implicit_accepted_without_cholmod(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     d.integrator = ASH_IMPLICIT_EULER;
     ENSURE_OK(ash_create(&d, &s));

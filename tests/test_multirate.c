@@ -9,7 +9,7 @@
 
 static ash_sheet *refined_free_sheet(double damping, double bending, int deep)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     d.rule = ASH_RULE_CONSISTENT;
     d.integrator = ASH_SYMPLECTIC_EULER;
@@ -108,15 +108,17 @@ static void multirate_costs_each_spring_its_own_rate(void)
         ENSURE(s != NULL);
         d = ash_get_desc(s);
         d.integrator = ASH_EXPLICIT_EULER;
+        d.substeps = 0;
         d.drag = 0;
         ENSURE_OK(ash_create(&d, &e));
         if (!deep) ENSURE_OK(ash_refine_region(e, 0.3, 0.3, 0.6, 0.6, 2));
         if (deep) ENSURE_OK(ash_refine_region(e, 0.44, 0.44, 0.45, 0.45, 3));
         ENSURE_OK(ash_step(s));
         ENSURE_OK(ash_step(e));
-        multi = (long long)ash_get_stats(s).spring_evals;
-        single = (long long)ash_get_stats(e).spring_evals;
-        test_note("%s: multirate %lld spring evaluations a step, single rate %lld (%.2fx); %d sub-steps", deep ? "patch to level 3" : "patch to level 2",
+        /* per level-0 sub-step: explicit Euler's own bound may ask for another count */
+        multi = (long long)ash_get_stats(s).spring_evals / ash_get_desc(s).substeps;
+        single = (long long)ash_get_stats(e).spring_evals / ash_get_desc(e).substeps;
+        test_note("%s: multirate %lld spring evaluations a level-0 sub-step, single rate %lld (%.2fx); %d sub-steps", deep ? "patch to level 3" : "patch to level 2",
                   multi, single, (double)single / multi, ash_get_desc(s).substeps);
         ENSURE(multi < single);
         if (deep) ENSURE(3 * multi < single); /* one small level-3 patch in a level-0 sheet */
@@ -125,9 +127,101 @@ static void multirate_costs_each_spring_its_own_rate(void)
     }
 }
 
+/* The automatic sub-step count against the real limit. Uniform undamped sheets (levels 0 and 2,
+   nothing to refine) shaken at random so every mode is excited stay bounded at the automatic
+   count and blow up at three quarters of it with the stability check off: the count is within
+   4/3 of the smallest stable one. Seeded random refinements with a refined corner, where the
+   bound takes the multirate borders' margin, keep their energy in the range of the first
+   tenth over 10,000 finest sub-steps. */
+static ash_sheet *shaken_sheet(int pattern, int substeps)
+{
+    ash_desc d = ash_desc_paper();
+    ash_sheet *s;
+    int r;
+    d.rule = ASH_RULE_CONSISTENT;
+    d.integrator = ASH_SYMPLECTIC_EULER;
+    d.gravity[2] = 0;
+    d.damping = 0;
+    d.adaptive = 0;
+    d.start_level = pattern == 1 ? 2 : 0;
+    if (pattern < 2) d.max_level = d.start_level;
+    d.initial_room = d.max_level;
+    d.substeps = substeps;
+    d.check_stability = substeps == 0;
+    if (ash_create(&d, &s) != ASH_OK) return NULL;
+    srand(20u + (unsigned)pattern);
+    for (r = 0; pattern >= 2 && r < 4; r++) {
+        double u = r == 0 ? 0.0 : rand() / (double)RAND_MAX * 0.7, v = r == 0 ? 0.0 : rand() / (double)RAND_MAX * 0.7;
+        if (ash_refine_region(s, u, v, u + 0.25, v + 0.25, 1 + (pattern + r) % 3) != ASH_OK) { ash_destroy(s); return NULL; }
+    }
+    shake(s, 7u + (unsigned)pattern, 0.002, 0);
+    return s;
+}
+
+static int stays_bounded(ash_sheet *s, int steps, double *growth)
+{
+    double e0 = total_energy(s), e = e0;
+    int k;
+    *growth = 1;
+    for (k = 0; k < steps; k++) {
+        if (ash_step(s) != ASH_OK) { *growth = 1e300; return 0; }
+        e = total_energy(s);
+        if (e / e0 > *growth) *growth = e / e0;
+        if (*growth > 10) return 0;
+    }
+    return 1;
+}
+
+/* The energy's range over the last tenth of `steps` against the first tenth's. */
+static double late_energy_growth(ash_sheet *s, int steps)
+{
+    double first[2] = {1e300, -1e300}, last[2] = {1e300, -1e300};
+    int k;
+    for (k = 0; k < steps; k++) {
+        double *r = k < steps / 10 ? first : k >= steps - steps / 10 ? last : NULL, e;
+        if (ash_step(s) != ASH_OK) return 1e300;
+        e = total_energy(s);
+        if (r && e < r[0]) r[0] = e;
+        if (r && e > r[1]) r[1] = e;
+    }
+    return (last[1] - first[1]) / (first[1] - first[0] + 1e-300);
+}
+
+static void automatic_substeps_are_near_the_limit(void)
+{
+    int pattern;
+    for (pattern = 0; pattern < 5; pattern++) {
+        ash_sheet *s = shaken_sheet(pattern, 0);
+        int n, low, steps;
+        double g_auto, g_low;
+        ENSURE(s != NULL);
+        n = ash_get_desc(s).substeps;
+        if (pattern >= 2) {
+            steps = (10000 + (n << 3) - 1) / (n << 3);
+            g_auto = late_energy_growth(s, steps);
+            test_note("pattern %d (%d points, finest level %d): automatic %d sub-steps, over %d steps the last tenth's "
+                      "highest energy is %.3f of the first tenth's range above its highest",
+                      pattern, ash_get_view(s).count, ash_get_stats(s).finest_level, n, steps, g_auto);
+            ENSURE_MSG(g_auto < 0.1, "pattern %d: energy grows at the automatic %d sub-steps (%.3g)", pattern, n, g_auto);
+            ash_destroy(s);
+            continue;
+        }
+        ENSURE_MSG(stays_bounded(s, 40, &g_auto), "pattern %d: unstable at the automatic %d sub-steps (energy x%.3g)", pattern, n, g_auto);
+        ash_destroy(s);
+        low = (3 * n) / 4;
+        s = shaken_sheet(pattern, low);
+        ENSURE(s != NULL);
+        ENSURE_MSG(!stays_bounded(s, 40, &g_low), "pattern %d: still stable at %d of the automatic %d sub-steps", pattern, low, n);
+        test_note("pattern %d (%d points, finest level %d): automatic %d sub-steps, energy at most x%.3f; at %d it grows x%.3g",
+                  pattern, ash_get_view(s).count, ash_get_stats(s).finest_level, n, g_auto, low, g_low);
+        ash_destroy(s);
+    }
+}
+
 TEST_SUITE(multirate)
 {
     TEST(multirate_keeps_momentum_and_bounds_energy);
     TEST(multirate_with_damping_loses_energy);
     TEST(multirate_costs_each_spring_its_own_rate);
+    TEST(automatic_substeps_are_near_the_limit);
 }

@@ -7,7 +7,7 @@
 
 static ash_desc bare(int nx, int ny, double dt, ash_integrator integ)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     d.nx = nx; d.ny = ny;
     d.time_step = dt;
     d.substeps = 1;
@@ -131,7 +131,7 @@ static void free_fall(void)
 {
     int integ;
     for (integ = 0; integ < 2; integ++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         ash_view v;
         int n, k, N = 50;
@@ -158,7 +158,7 @@ static void free_fall(void)
    energy never grows (dashpots only remove it). */
 static void uniform_sheet_conserves_momentum_and_dissipates(void)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     ash_view v;
     double p0[3], p1[3], e0, e1, k, g, el, prev;

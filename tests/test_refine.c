@@ -7,7 +7,7 @@
 
 static ash_sheet *hanging_sheet(ash_rule rule, int steps)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     int i;
     d.rule = rule;
@@ -49,7 +49,7 @@ static void momentum_across_refinement(void)
 {
     int rule;
     for (rule = 0; rule < 2; rule++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         ash_view v;
         double p0[3], p1[3], m0, m1, drift;
@@ -89,7 +89,7 @@ static void split_condition_at_a_known_angle(void)
     double S[2] = {25, 35};
     int t;
     for (t = 0; t < 2; t++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         ash_view v;
         int k, refined_on_line = 0, refined_off_line = 0;
@@ -233,7 +233,7 @@ static void sheet_dimensions(ash_sheet *s, double *length, double *width)
 
 static void run_pair(ash_rule rule, double drag, int steps, double *low, double len[2], double wid[2])
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *sh[2];
     int i, k, m;
     d.rule = rule;

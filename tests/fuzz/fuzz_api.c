@@ -92,7 +92,7 @@ static void one_op(ash_sheet *s, cursor *c, int *steps)
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     cursor c;
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     int ops = 0, steps = 0;
     c.p = data; c.n = size;

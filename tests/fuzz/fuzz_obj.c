@@ -63,7 +63,7 @@ static void fz_check_parts(const ashs_object *o)
 /* A 4 x 4 sheet 2 cm above the origin falls onto the parts. */
 static void fz_collide(const ashs_object *o)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_body_desc b = ash_body_desc_default();
     ash_shape shapes[FZ_MAX_PARTS];
     ash_sheet *s;

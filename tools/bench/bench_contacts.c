@@ -159,7 +159,7 @@ static const char *bc_rule_name(ash_rule r) { return r == ASH_RULE_CONSISTENT ? 
    origin, refined adaptively up to max_level (0: a uniform grid). */
 static ash_desc bc_cloth(int n, ash_rule rule, int max_level)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     d.nx = d.ny = n;
     d.size_x = d.size_y = 1.0;
     d.mass = 0.2;

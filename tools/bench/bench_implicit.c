@@ -35,7 +35,7 @@ static double cpu_now(void) { return (double)clock() / CLOCKS_PER_SEC; }
 
 static ash_sheet *make_sheet(const scene *sc, ash_integrator integ, int substeps)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     ash_sheet *s;
     int l;
     d.integrator = integ;
@@ -99,7 +99,7 @@ static double max_error(const run *a, const run *ref)
 
 static int smallest_stable(const scene *sc)
 {
-    ash_desc d = ash_desc_default();
+    ash_desc d = ash_desc_paper();
     d.stiffness = sc->stiffness;
     d.max_level = sc->level;
     return (int)ceil(d.time_step / (0.9 * ash_stable_substep(&d)));

@@ -29,7 +29,7 @@ double NAME(bench_uniform_ns_)(int rule, int steps, int reps, double time_step, 
     double best[32], med;
     int r, k, i, n = reps < 32 ? reps : 32;
     for (r = 0; r < n; r++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         double t0;
         long long ev = 0, sub = 0;
@@ -55,7 +55,7 @@ double NAME(bench_room_ns_)(int room, int steps, int reps)
     double v[32];
     int r, k, n = reps < 32 ? reps : 32;
     for (r = 0; r < n; r++) {
-        ash_desc d = ash_desc_default();
+        ash_desc d = ash_desc_paper();
         ash_sheet *s;
         double t0;
         long long ev = 0;
