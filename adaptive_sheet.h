@@ -695,9 +695,27 @@ typedef struct ash_body_desc {
 /* A static body with no shapes, friction 0.5 / 0.4, restitution 0. */
 ASHDEF ash_body_desc ash_body_desc_default(void);
 
+/* The real-valued members of ash_body_desc and of ash_shape, one row each, as ash_add_body
+   checks them: every component finite and inside [lo, hi] (+-HUGE_VAL: no bound). The rules
+   across members come after them: a unit (or all-zero) quaternion, friction_kinetic <=
+   friction_static, a dynamic body's mass > 0 and no path, shapes non-NULL when counted. */
+typedef struct ash_member {
+    const char *name; /* desc.name, or desc.shapes[k].name */
+    size_t offset;    /* offsetof in its struct */
+    int count;        /* components: 1, 3, 4 or 9 */
+    double lo, hi;
+    const char *unit; /* SI, "" for a pure number */
+} ash_member;
+
+/* Row i of the body desc's and the shape's tables; NULL outside 0 .. count - 1. */
+ASHDEF const ash_member *ash_body_member_at(int i);
+ASHDEF const ash_member *ash_shape_member_at(int i);
+
 /* Adds a body; *id (may be NULL) receives its index. Shapes and hull points are copied.
    Errors: NULL, NOT_FINITE, RANGE (bad sizes, non-unit quaternion, negative mass or inertia,
-   friction or restitution out of range), UNAVAILABLE (a hull without ASH_USE_CCD), NOMEM. */
+   friction or restitution out of range), UNAVAILABLE (a hull without ASH_USE_CCD), NOMEM; the
+   message (ash_last_error) names the member: "ash_add_body: desc.shapes[1].radius must be >= 0
+   m (got -0.1)". */
 ASHDEF ash_result ash_add_body(ash_sheet *sheet, const ash_body_desc *desc, int *id);
 
 /* Number of bodies. */
@@ -1001,6 +1019,8 @@ static double ash__default_clock(void *user)
 }
 
 /* Records the message of a failure on the sheet (and logs it); returns r for tail calls. */
+static ash_result ash__say(char *msg, size_t cap, ash_result r, const char *fmt, ...);
+
 static ash_result ash__fail(ash_sheet *s, ash_result r, const char *fmt, ...)
 {
     if (s) {
@@ -4281,37 +4301,93 @@ static int ash__rotation_is_zero(const double R[9])
     return 1;
 }
 
-static ash_result ash__check_shape(const ash_shape *sh)
+#define ASH__MEMBER(type, m, n, lo, hi, unit) {#m, offsetof(type, m), n, lo, hi, unit}
+static const ash_member ash__body_members[] = {
+    ASH__MEMBER(ash_body_desc, position, 3, -HUGE_VAL, HUGE_VAL, "m"),
+    ASH__MEMBER(ash_body_desc, orientation, 4, -HUGE_VAL, HUGE_VAL, ""),
+    ASH__MEMBER(ash_body_desc, velocity, 3, -HUGE_VAL, HUGE_VAL, "m/s"),
+    ASH__MEMBER(ash_body_desc, angular_velocity, 3, -HUGE_VAL, HUGE_VAL, "rad/s"),
+    ASH__MEMBER(ash_body_desc, mass, 1, 0, HUGE_VAL, "kg"),
+    ASH__MEMBER(ash_body_desc, inertia, 3, 0, HUGE_VAL, "kg m^2"),
+    ASH__MEMBER(ash_body_desc, friction_static, 1, 0, HUGE_VAL, ""),
+    ASH__MEMBER(ash_body_desc, friction_kinetic, 1, 0, HUGE_VAL, ""),
+    ASH__MEMBER(ash_body_desc, restitution, 1, 0, 1, ""),
+};
+static const ash_member ash__shape_members[] = {
+    ASH__MEMBER(ash_shape, center, 3, -HUGE_VAL, HUGE_VAL, "m"),
+    ASH__MEMBER(ash_shape, rotation, 9, -HUGE_VAL, HUGE_VAL, ""),
+    ASH__MEMBER(ash_shape, radius, 1, 0, HUGE_VAL, "m"),
+    ASH__MEMBER(ash_shape, half_extents, 3, 0, HUGE_VAL, "m"),
+    ASH__MEMBER(ash_shape, half_height, 1, 0, HUGE_VAL, "m"),
+};
+#define ASH__NMEMBERS(t) ((int)(sizeof t / sizeof t[0]))
+
+ASHDEF const ash_member *ash_body_member_at(int i)
 {
-    int k;
-    double v[15];
-    for (k = 0; k < 3; k++) { v[k] = sh->center[k]; v[3 + k] = sh->half_extents[k]; }
-    for (k = 0; k < 9; k++) v[6 + k] = sh->rotation[k];
-    for (k = 0; k < 15; k++) if (!ash__finite(v[k])) return ASH_ERR_NOT_FINITE;
-    if (!ash__finite(sh->radius) || !ash__finite(sh->half_height)) return ASH_ERR_NOT_FINITE;
-    if ((int)sh->type < 0 || (int)sh->type >= ASH_SHAPE_COUNT) return ASH_ERR_RANGE;
-    if (sh->radius < 0 || sh->half_height < 0) return ASH_ERR_RANGE;
-    if (sh->half_extents[0] < 0 || sh->half_extents[1] < 0 || sh->half_extents[2] < 0) return ASH_ERR_RANGE;
-    return ash__shape_table[sh->type].check ? ash__shape_table[sh->type].check(sh) : ASH_OK;
+    return i >= 0 && i < ASH__NMEMBERS(ash__body_members) ? &ash__body_members[i] : NULL;
+}
+ASHDEF const ash_member *ash_shape_member_at(int i)
+{
+    return i >= 0 && i < ASH__NMEMBERS(ash__shape_members) ? &ash__shape_members[i] : NULL;
 }
 
-static ash_result ash__check_body(const ash_body_desc *d)
+/* Checks every component of every row of table t on the struct at obj; msg names the first
+   one that fails ("desc.shapes[2].radius must be >= 0 m (got -1)"). */
+static ash_result ash__check_members(const ash_member *t, int n, const void *obj, const char *prefix, char *msg, size_t cap)
 {
-    double v[13], qn;
+    int r, k;
+    for (r = 0; r < n; r++) {
+        const double *v = (const double *)(const void *)((const char *)obj + t[r].offset);
+        for (k = 0; k < t[r].count; k++) {
+            char label[96];
+            const char *unit = t[r].unit[0] ? " " : "";
+            if (t[r].count > 1) snprintf(label, sizeof label, "%s%s[%d]", prefix, t[r].name, k);
+            else snprintf(label, sizeof label, "%s%s", prefix, t[r].name);
+            if (!ash__finite(v[k])) return ash__say(msg, cap, ASH_ERR_NOT_FINITE, "%s must be finite (got %g)", label, v[k]);
+            if (v[k] < t[r].lo) return ash__say(msg, cap, ASH_ERR_RANGE, "%s must be >= %g%s%s (got %g)", label, t[r].lo, unit, t[r].unit, v[k]);
+            if (v[k] > t[r].hi) return ash__say(msg, cap, ASH_ERR_RANGE, "%s must be <= %g%s%s (got %g)", label, t[r].hi, unit, t[r].unit, v[k]);
+        }
+    }
+    return ASH_OK;
+}
+
+static ash_result ash__check_shape(const ash_shape *sh, int i, char *msg, size_t cap)
+{
+    char prefix[48];
+    ash_result r;
+    snprintf(prefix, sizeof prefix, "desc.shapes[%d].", i);
+    r = ash__check_members(ash__shape_members, ASH__NMEMBERS(ash__shape_members), sh, prefix, msg, cap);
+    if (r != ASH_OK) return r;
+    if ((int)sh->type < 0 || (int)sh->type >= ASH_SHAPE_COUNT)
+        return ash__say(msg, cap, ASH_ERR_RANGE, "%stype must be one of the %d ash_shape_type values (got %d)", prefix, ASH_SHAPE_COUNT, (int)sh->type);
+    r = ash__shape_table[sh->type].check ? ash__shape_table[sh->type].check(sh) : ASH_OK;
+    if (r == ASH_ERR_UNAVAILABLE) return ash__say(msg, cap, r, "%stype: hull shapes need ASH_USE_CCD (libccd)", prefix);
+    if (r != ASH_OK) return ash__say(msg, cap, r, "%spoints, point_count, faces or face_count: %s", prefix, ash_result_string(r));
+    return ASH_OK;
+}
+
+static ash_result ash__check_body(const ash_body_desc *d, char *msg, size_t cap)
+{
+    const double *q = d->orientation;
+    double qn = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+    ash_result r;
     int k;
-    if (d->shape_count < 0 || d->shape_count > 100000 || (d->shape_count > 0 && !d->shapes)) return ASH_ERR_RANGE;
-    for (k = 0; k < 3; k++) { v[k] = d->position[k]; v[3 + k] = d->velocity[k]; v[6 + k] = d->angular_velocity[k]; v[9 + k] = d->inertia[k]; }
-    v[12] = d->mass;
-    for (k = 0; k < 13; k++) if (!ash__finite(v[k])) return ASH_ERR_NOT_FINITE;
-    for (k = 0; k < 4; k++) if (!ash__finite(d->orientation[k])) return ASH_ERR_NOT_FINITE;
-    if (!ash__finite(d->friction_static) || !ash__finite(d->friction_kinetic) || !ash__finite(d->restitution)) return ASH_ERR_NOT_FINITE;
-    qn = d->orientation[0] * d->orientation[0] + d->orientation[1] * d->orientation[1] + d->orientation[2] * d->orientation[2] + d->orientation[3] * d->orientation[3];
-    if (qn != 0 && fabs(qn - 1) > 1e-6) return ASH_ERR_RANGE;
-    if (d->friction_static < 0 || d->friction_kinetic < 0 || d->friction_kinetic > d->friction_static + 1e-12) return ASH_ERR_RANGE;
-    if (d->restitution < 0 || d->restitution > 1) return ASH_ERR_RANGE;
-    if (d->dynamic && (!(d->mass > 0) || d->inertia[0] < 0 || d->inertia[1] < 0 || d->inertia[2] < 0 || d->path)) return ASH_ERR_RANGE;
+    if (d->shape_count < 0 || d->shape_count > 100000)
+        return ash__say(msg, cap, ASH_ERR_RANGE, "desc.shape_count must be 0 .. 100000 (got %d)", d->shape_count);
+    if (d->shape_count > 0 && !d->shapes)
+        return ash__say(msg, cap, ASH_ERR_RANGE, "desc.shapes is NULL with desc.shape_count = %d", d->shape_count);
+    r = ash__check_members(ash__body_members, ASH__NMEMBERS(ash__body_members), d, "desc.", msg, cap);
+    if (r != ASH_OK) return r;
+    if (qn != 0 && fabs(qn - 1) > 1e-6)
+        return ash__say(msg, cap, ASH_ERR_RANGE, "desc.orientation must be a unit quaternion or all zero (got |q|^2 = %g)", qn);
+    if (d->friction_kinetic > d->friction_static + 1e-12)
+        return ash__say(msg, cap, ASH_ERR_RANGE, "desc.friction_kinetic must be <= desc.friction_static = %g (got %g)", d->friction_static, d->friction_kinetic);
+    if (d->dynamic && !(d->mass > 0))
+        return ash__say(msg, cap, ASH_ERR_RANGE, "desc.mass of a dynamic body must be > 0 kg (got %g)", d->mass);
+    if (d->dynamic && d->path)
+        return ash__say(msg, cap, ASH_ERR_RANGE, "desc.path must be NULL for a dynamic body (it is kinematic or dynamic, not both)");
     for (k = 0; k < d->shape_count; k++) {
-        ash_result r = ash__check_shape(&d->shapes[k]);
+        r = ash__check_shape(&d->shapes[k], k, msg, cap);
         if (r != ASH_OK) return r;
     }
     return ASH_OK;
@@ -4398,8 +4474,11 @@ ASHDEF ash_result ash_add_body(ash_sheet *s, const ash_body_desc *d, int *id)
     int k;
     if (!s) return ASH_ERR_NULL;
     if (!d) return ash__fail(s, ASH_ERR_NULL, "ash_add_body: desc is NULL");
-    r = ash__check_body(d);
-    if (r != ASH_OK) return ash__fail(s, r, "ash_add_body: %s", r == ASH_ERR_UNAVAILABLE ? "hull shapes need ASH_USE_CCD (libccd)" : ash_result_string(r));
+    {
+        char msg[160];
+        r = ash__check_body(d, msg, sizeof msg);
+        if (r != ASH_OK) return ash__fail(s, r, "ash_add_body: %s", msg);
+    }
     r = ash__grow_bodies(s);
     if (r != ASH_OK) return ash__fail(s, r, "ash_add_body: out of memory");
     memset(&b, 0, sizeof b);

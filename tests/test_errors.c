@@ -2,6 +2,8 @@
    sheet exactly as it was; allocation failure is injected at every allocation. */
 #include "adaptive_sheet.h"
 #include "test.h"
+#include <math.h>
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -196,6 +198,87 @@ static int spoil_body(int k, ash_body_desc *b, ash_shape *sh, body_case *c)
         }
     }
     return 1;
+}
+
+/* Every component of every real member of ash_body_desc and ash_shape, from the library's own
+   tables (ash_body_member_at, ash_shape_member_at), so a new member is covered without a new
+   test: NaN, +inf and -inf give NOT_FINITE, a value past a finite bound RANGE, each with
+   ash_last_error naming the member and component; the sheet's state and its bodies stay. */
+static void body_refused(ash_sheet *s, const ash_body_desc *b, ash_result want, const char *label, uint64_t h0, int n0)
+{
+    const char *e;
+    ash_result r = ash_add_body(s, b, NULL);
+    e = ash_last_error(s);
+    ENSURE_MSG(r == want, "%s: code %d, wanted %d (%s)", label, (int)r, (int)want, e);
+    ENSURE_MSG(strncmp(e, "ash_add_body: ", 14) == 0 && strstr(e, label) == e + 14, "%s: message '%s'", label, e);
+    ENSURE(ash_state_hash(s) == h0 && ash_body_count(s) == n0);
+}
+
+static void every_body_and_shape_member_is_checked(void)
+{
+    ash_desc d = ash_desc_paper();
+    ash_sheet *s;
+    ash_shape shapes[2];
+    uint64_t h0;
+    int table, i, k, bad, tried = 0, n0;
+    {   /* the tables against the structs, written out here independently of the library */
+#define MEMBER_N(t, m) {offsetof(t, m), (int)(sizeof(((t *)0)->m) / sizeof(double))}
+        static const struct { size_t offset; int count; } want_body[] = {
+            MEMBER_N(ash_body_desc, position), MEMBER_N(ash_body_desc, orientation), MEMBER_N(ash_body_desc, velocity),
+            MEMBER_N(ash_body_desc, angular_velocity), MEMBER_N(ash_body_desc, mass), MEMBER_N(ash_body_desc, inertia),
+            MEMBER_N(ash_body_desc, friction_static), MEMBER_N(ash_body_desc, friction_kinetic), MEMBER_N(ash_body_desc, restitution)},
+            want_shape[] = {MEMBER_N(ash_shape, center), MEMBER_N(ash_shape, rotation), MEMBER_N(ash_shape, radius),
+                            MEMBER_N(ash_shape, half_extents), MEMBER_N(ash_shape, half_height)};
+#undef MEMBER_N
+        for (i = 0; i < (int)(sizeof want_body / sizeof want_body[0]); i++)
+            ENSURE_MSG(ash_body_member_at(i) && ash_body_member_at(i)->offset == want_body[i].offset && ash_body_member_at(i)->count == want_body[i].count,
+                       "body member row %d", i);
+        ENSURE(ash_body_member_at(i) == NULL);
+        for (i = 0; i < (int)(sizeof want_shape / sizeof want_shape[0]); i++)
+            ENSURE_MSG(ash_shape_member_at(i) && ash_shape_member_at(i)->offset == want_shape[i].offset && ash_shape_member_at(i)->count == want_shape[i].count,
+                       "shape member row %d", i);
+        ENSURE(ash_shape_member_at(i) == NULL);
+    }
+    ENSURE_OK(ash_create(&d, &s));
+    memset(shapes, 0, sizeof shapes);
+    shapes[0].type = shapes[1].type = ASH_SHAPE_SPHERE;
+    shapes[0].radius = shapes[1].radius = 0.1;
+    shapes[1].center[2] = -0.5;
+    ENSURE_OK(ash_step(s));
+    h0 = ash_state_hash(s);
+    n0 = ash_body_count(s);
+    for (table = 0; table < 2; table++) {
+        const ash_member *m;
+        for (i = 0; (m = table ? ash_shape_member_at(i) : ash_body_member_at(i)) != NULL; i++)
+            for (k = 0; k < m->count; k++)
+                for (bad = 0; bad < 5; bad++) {
+                    const double values[5] = {nan(""), HUGE_VAL, -HUGE_VAL, m->lo - 1, m->hi + 1};
+                    ash_body_desc b = ash_body_desc_default();
+                    ash_shape sh[2];
+                    char label[96];
+                    double *v;
+                    if (bad == 3 && !(m->lo > -HUGE_VAL)) continue;
+                    if (bad == 4 && !(m->hi < HUGE_VAL)) continue;
+                    memcpy(sh, shapes, sizeof sh);
+                    b.shapes = sh;
+                    b.shape_count = 2;
+                    v = (double *)(void *)((char *)(table ? (void *)&sh[1] : (void *)&b) + m->offset);
+                    v[k] = values[bad];
+                    if (m->count > 1) snprintf(label, sizeof label, "desc.%s%s[%d] must be", table ? "shapes[1]." : "", m->name, k);
+                    else snprintf(label, sizeof label, "desc.%s%s must be", table ? "shapes[1]." : "", m->name);
+                    body_refused(s, &b, bad < 3 ? ASH_ERR_NOT_FINITE : ASH_ERR_RANGE, label, h0, n0);
+                    if (test_current_failed) { ash_destroy(s); return; }
+                    tried++;
+                }
+    }
+    {   /* and the valid desc itself is accepted: the poisoned component was the only fault */
+        ash_body_desc b = ash_body_desc_default();
+        b.shapes = shapes;
+        b.shape_count = 2;
+        ENSURE_OK(ash_add_body(s, &b, NULL));
+    }
+    test_note("%d poisoned components of body and shape members refused, each naming its member", tried);
+    ash_destroy(s);
 }
 
 /* ash_add_body and the other body calls: each bad value gets its code, and neither the sheet's
@@ -652,18 +735,20 @@ static void desc_check_refuses_each_bound(void)
     for (i = 0; i < ash_desc_field_count(); i++) {
         const ash_desc_field *f = ash_desc_field_at(i);
         int comps = f->type == ASH_FIELD_VEC3 ? 3 : 1;
-        for (k = 0; k < 4; k++) {
+        for (k = 0; k < 4 * comps; k++) {
             ash_desc d = ash_desc_paper();
+            int comp = k < 2 ? comps - 1 : (k - 2) % comps; /* bounds on the last component; NaN and -inf on each */
             double v[3], bad;
             ash_result want = ASH_ERR_RANGE;
             if (k == 0) { if (!(f->lo > -HUGE_VAL)) continue; bad = (f->flags & ASH_FIELD_LO_OPEN) ? f->lo : f->lo - 1; }
             else if (k == 1) { if (!(f->hi < HUGE_VAL)) continue; bad = f->hi + 1; if (f->flags & ASH_FIELD_SIZE) want = ASH_ERR_SIZE; }
-            else { if (f->type != ASH_FIELD_REAL && f->type != ASH_FIELD_VEC3) continue; bad = k == 2 ? nan("") : -HUGE_VAL; want = ASH_ERR_NOT_FINITE; }
+            else if (k >= 2 + 2 * comps) continue;
+            else { if (f->type != ASH_FIELD_REAL && f->type != ASH_FIELD_VEC3) continue; bad = k < 2 + comps ? nan("") : -HUGE_VAL; want = ASH_ERR_NOT_FINITE; }
             if (f->flags & ASH_FIELD_IF_COARSEN) d.coarsen = 1;
             ash_desc_get(&d, f, v);
-            v[comps - 1] = bad;
+            v[comp] = bad;
             ash_desc_set(&d, f, v);
-            if (comps == 3) snprintf(name, sizeof name, "desc.%s[2]", f->name);
+            if (comps == 3) snprintf(name, sizeof name, "desc.%s[%d]", f->name, comp);
             else snprintf(name, sizeof name, "desc.%s ", f->name);
             snprintf(got, sizeof got, "(got %g)", bad);
             ENSURE_MSG(desc_fails(&d, want, name, got, k < 2 && f->unit[0] && f->type != ASH_FIELD_VEC3 ? f->unit : NULL, msg),
@@ -727,6 +812,7 @@ TEST_SUITE(errors)
     TEST(create_rejects_non_finite_and_out_of_range);
     TEST(sheet_calls_reject_bad_input_and_keep_state);
     TEST(bodies_reject_bad_input_and_keep_state);
+    TEST(every_body_and_shape_member_is_checked);
     TEST(huge_bodies_do_not_break_the_step);
     TEST(wrong_order_and_null_calls);
     TEST(rejected_calls_leave_no_trace_in_the_run);
