@@ -292,6 +292,7 @@ static void sequence_steps(int steps, int *out)
     int k;
     for (k = 0; k < SEQ_FRAMES; k++) {
         out[k] = (int)(sequence_at[k] * steps + 0.5);
+        if (k > 0 && out[k] <= out[k - 1] && out[k - 1] < steps) out[k] = out[k - 1] + 1; /* short runs: six distinct steps */
         if (out[k] < 1) out[k] = 1;
     }
 }
