@@ -152,7 +152,7 @@ run: deps
 run-scene: $(BUILD)/ash_run
 	$(BUILD)/ash_run $(SCENE) $(ARGS)
 
-# The README's main command: the paper's figures into figures/.
+# The README's main command: the paper's figures, and Figures 6-8 with the recommended cloth, into figures/.
 figures: deps
 	@$(MAKE) --no-print-directory figures-run
 

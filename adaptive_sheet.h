@@ -66,7 +66,7 @@
                             per level; we scale the dashpot with it so each level keeps the time
                             constant c / k). A refined region carries 4^l times the mass per
                             area of an unrefined one and 2^l times its stretch stiffness: this is
-                            the paper's rule, kept as the default, and measured by make bench.
+                            the paper's rule (ash_desc_paper), measured by make bench.
        ASH_RULE_CONSISTENT  the sheet keeps its mass per area and stretch stiffness however far
                             it refines, and its forces are reciprocal. Derivation: a sheet of
                             width W strained by e carries (W / h) parallel springs each pulling
@@ -135,7 +135,7 @@
      does, and count it.) If the refinement makes a level finer than any before, the sub-step
      shrinks, so the whole sub-step is re-run for every active mass at the new size.
 
-     Coarsening (off unless desc.coarsen = 1). The paper's Conclusions ask for an
+     Coarsening (on in ash_desc_default, off in ash_desc_paper). The paper's Conclusions ask for an
      unsplitting system that removes masses "only where planarity is likely to be sufficient
      for more than a few steps". A patch is a mass p raised to level l (above the level its
      grid position is born at) with the 8 level-l points around it. At the end of every step
@@ -363,7 +363,7 @@ typedef struct ash_desc {
     double stiffness;           /* level-0 spring constant k, N/m                  (100)    */
     double damping;             /* level-0 dashpot c along each spring, N s/m      (0.2)    */
     double bending;             /* bending rigidity per unit width B, N m; 0: none, the
-                                   paper's membrane (THE MODEL, Bending)           (0)      */
+                                   paper's membrane (THE MODEL, Bending)      (9.807e-6)    */
     double gravity[3];          /* m/s^2                                        (0,0,-9.81) */
     double drag;                /* air drag per unit mass, force -drag m v, 1/s    (0)      */
     double time_step;           /* T, s                                            (1/60)   */
@@ -377,7 +377,7 @@ typedef struct ash_desc {
     int adaptive;               /* 1: the split condition refines; 0: only explicit calls (1) */
     int coarsen;                /* 1: remove refined patches that stay flat (THE MODEL,
                                    Coarsening);
-                                   0 is the paper's behaviour, bit for bit          (0)      */
+                                   0 is the paper's behaviour, bit for bit          (1)      */
     double unsplit_angle;       /* U, degrees: a level-l patch is flat while every opposite-
                                    spring angle in it is below U + l dS; with coarsen on,
                                    0 <= U < split_angle (so U + l dS < S + l dS)     (10)     */
@@ -388,9 +388,9 @@ typedef struct ash_desc {
                                    the split tolerance; 0..65535, 0: no look-ahead    (10)     */
     int coarsen_in_contact;     /* with coarsen on: 1 lets a patch near a body go when the
                                    coarse surface stays outside every body; 0 keeps every
-                                   patch within 2 thickness of one                  (0)      */
-    ash_rule rule;              /*                                                 (PAPER)  */
-    ash_integrator integrator;  /*                                          (EXPLICIT_EULER) */
+                                   patch within 2 thickness of one                  (1)      */
+    ash_rule rule;              /*                                            (CONSISTENT)  */
+    ash_integrator integrator;  /*                                         (SYMPLECTIC_EULER) */
     int check_stability;        /* 1: refuse a step above the explicit bound       (1)      */
     double thickness;           /* collision radius of a point, m                  (0.005)  */
     ash_force_fn force;         /* optional external force                          (NULL)   */

@@ -19,7 +19,7 @@ $(BUILD)/figures: tools/figures.c $(TOOLS_HEADERS) | $(BUILD)
 $(BUILD)/scene_test: tests/scene_test.c tests/runner.c tests/test.h $(TOOLS_HEADERS) | $(BUILD)
 	$(CC) $(CFLAGS) -DASH_USE_CCD $(TOOLS_PKG_CFLAGS) "-DSUITES(X)=X(scene)" tests/scene_test.c tests/runner.c -o $@ $(TOOLS_PKG_LIBS)
 
-# `make figures` runs this: the paper's Figures 5-8 and the two animations into figures/.
+# `make figures` runs this: the paper's Figures 5-8 and the two animations, and Figures 6-8 with the recommended cloth, into figures/.
 .PHONY: figures-run tools
 figures-run: $(BUILD)/figures
 	$(BUILD)/figures --out figures
