@@ -5,6 +5,7 @@
 #include "adaptive_sheet.h"
 #include "test.h"
 #include "elastica.h"
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -412,6 +413,98 @@ static void bending_sheets_are_stable_at_the_automatic_count(void)
     }
 }
 
+/* Refinement converges once the sheet has a bending length: a 1 m cloth draped over a ball,
+   run uniformly at levels 0, 1 and 2. A smooth surface bends by an angle proportional to the
+   spacing, so the angle between opposite springs halves per level; a membrane (B = 0) wrinkles
+   at the grid's own scale wherever its skirt gathers, so its angles do not fall. The angles are
+   measured here from the positions alone (the four opposite pairs of every interior mass), not
+   with the library's split test. */
+static double opposite_angle(const ash_view *v, int i, int j, int di, int dj)
+{
+    int a = (j + dj + v->pad) * v->stride + (i + di + v->pad), c = (j - dj + v->pad) * v->stride + (i - di + v->pad);
+    int m = (j + v->pad) * v->stride + (i + v->pad);
+    double p[3] = {v->x[a] - v->x[m], v->y[a] - v->y[m], v->z[a] - v->z[m]};
+    double q[3] = {v->x[c] - v->x[m], v->y[c] - v->y[m], v->z[c] - v->z[m]};
+    double cr[3] = {p[1] * q[2] - p[2] * q[1], p[2] * q[0] - p[0] * q[2], p[0] * q[1] - p[1] * q[0]};
+    return atan2(sqrt(cr[0] * cr[0] + cr[1] * cr[1] + cr[2] * cr[2]), -(p[0] * q[0] + p[1] * q[1] + p[2] * q[2])) * 180 / PI;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* The 90th percentile and the mean of the interior masses' largest opposite-spring angle after
+   the drape, degrees; 0 on failure. */
+static int draped_angles(int level, double B, double *p90, double *mean)
+{
+    ash_desc d = ash_desc_default();
+    ash_body_desc bd = ash_body_desc_default();
+    ash_shape ball;
+    ash_sheet *s;
+    ash_view v;
+    double *ang;
+    int k, n = 0, step = 0, cells, i, j;
+    d.origin[0] = d.origin[1] = -0.5;
+    d.origin[2] = 0.2;
+    d.drag = 2;
+    d.bending = B;
+    d.adaptive = 0;
+    d.coarsen = 0;
+    d.max_level = d.start_level = d.initial_room = level;
+    if (ash_create(&d, &s) != ASH_OK) return 0;
+    memset(&ball, 0, sizeof ball);
+    ball.type = ASH_SHAPE_SPHERE;
+    ball.radius = 0.15;
+    bd.shapes = &ball;
+    bd.shape_count = 1;
+    if (ash_add_body(s, &bd, NULL) != ASH_OK) { ash_destroy(s); return 0; }
+    for (k = 0; k < 75; k++) if (ash_step(s) != ASH_OK) { ash_destroy(s); return 0; }
+    v = ash_get_view(s);
+    step = 1 << (v.room - level);
+    cells = 9 << level;
+    ang = (double *)malloc(sizeof(double) * (size_t)(cells + 1) * (size_t)(cells + 1));
+    if (!ang) { ash_destroy(s); return 0; }
+    *mean = 0;
+    for (j = step; j < cells * step; j += step)
+        for (i = step; i < cells * step; i += step) {
+            double a = 0, b;
+            b = opposite_angle(&v, i, j, step, 0); if (b > a) a = b;
+            b = opposite_angle(&v, i, j, 0, step); if (b > a) a = b;
+            b = opposite_angle(&v, i, j, step, step); if (b > a) a = b;
+            b = opposite_angle(&v, i, j, step, -step); if (b > a) a = b;
+            ang[n++] = a;
+            *mean += a;
+        }
+    *mean /= n;
+    qsort(ang, (size_t)n, sizeof(double), cmp_double);
+    *p90 = ang[(9 * n) / 10];
+    free(ang);
+    ash_destroy(s);
+    return 1;
+}
+
+/* Levels 0..2 in make test (4 s); ASH_FOLD_LEVEL=3 adds the 73 x 73 runs (40 s). */
+static void draped_folds_halve_per_level_with_bending(void)
+{
+    const double B = 9.8e-4; /* bending length (B / w)^(1/3) = 10 cm at 100 g/m^2: resolved from level 1 (5.6 cm) */
+    const char *env = getenv("ASH_FOLD_LEVEL");
+    int top = env && atoi(env) == 3 ? 3 : 2, b, l;
+    double p90[2][4], mean[2][4];
+    for (b = 0; b < 2; b++)
+        for (l = 0; l <= top; l++) {
+            ENSURE(draped_angles(l, b ? B : 0.0, &p90[b][l], &mean[b][l]));
+            test_note("%s, uniform level %d (spacing %.1f cm): opposite-spring angle mean %.1f deg, 90th percentile %.1f deg",
+                      b ? "bending 9.8e-4 N m" : "no bending", l, 100.0 / 9 / (1 << l), mean[b][l], p90[b][l]);
+        }
+    for (l = 1; l <= top; l++)
+        ENSURE_MSG(mean[1][l] < 0.75 * mean[1][l - 1], "with bending the mean angle fell only %.1f -> %.1f deg from level %d", mean[1][l - 1], mean[1][l], l - 1);
+    ENSURE_MSG(mean[1][top] < pow(0.65, top - 1) * mean[1][1], "with bending, level 1 -> %d: mean %.1f -> %.1f deg", top, mean[1][1], mean[1][top]);
+    /* the contrast that makes the scene a test: the membrane's angles do not fall */
+    ENSURE_MSG(mean[0][top] > 0.65 * mean[0][1], "without bending the angles fell too (mean %.1f -> %.1f deg)", mean[0][1], mean[0][top]);
+}
+
 TEST_SUITE(bending)
 {
     TEST(uniform_bend_stores_b_k2_a_over_2_at_every_level_and_refinement);
@@ -421,4 +514,5 @@ TEST_SUITE(bending)
     TEST_SLOW(peirce_cantilever_matches_the_heavy_elastica);
     TEST(implicit_cantilever_settles_where_explicit_does);
     TEST_SLOW(bending_sheets_are_stable_at_the_automatic_count);
+    TEST_SLOW(draped_folds_halve_per_level_with_bending);
 }
