@@ -626,9 +626,41 @@ ASHDEF uint64_t ash_state_hash(const ash_sheet *sheet);
 
 /* Builds the crack-free mesh of the current surface. Leaf cells of the quadtree become two
    triangles, or a fan around their centre when a finer neighbour adds points on their edges, so
-   no vertex lies on another triangle's edge. Free with ash_mesh_free. */
+   no vertex lies on another triangle's edge. Free with ash_mesh_free. Allocates the five
+   arrays through the sheet's allocator; ash_get_mesh_into allocates nothing. */
 ASHDEF ash_result ash_get_mesh(const ash_sheet *sheet, ash_mesh *out);
 ASHDEF void ash_mesh_free(const ash_sheet *sheet, ash_mesh *mesh);
+
+/* Caller-owned buffers for ash_get_mesh_into: the same mesh as ash_get_mesh, written where the
+   caller says. positions and indices are required, normals, uvs and levels optional (NULL).
+   stride: floats from one vertex to the next in positions, normals and uvs, so they may be
+   three offsets into one interleaved array (e.g. stride 8: position, normal, uv); 0 packs each
+   array (3, 3 and 2 floats). */
+typedef struct ash_mesh_buffers {
+    float *positions, *normals, *uvs;
+    uint8_t *levels;
+    uint32_t *indices;        /* 3 per triangle */
+    int vertex_capacity;      /* vertices the arrays hold */
+    int triangle_capacity;    /* triangles indices holds */
+    int stride;               /* 0, or >= 3 floats */
+    int vertex_count, triangle_count; /* out: the mesh's counts, set also when short */
+} ash_mesh_buffers;
+
+/* Fills caller buffers with the current mesh and allocates nothing (scratch lives in the
+   sheet: do not call it on one sheet from two threads at once). When a capacity is short it
+   returns RANGE with vertex_count and triangle_count set to what is needed and writes nothing
+   else; ash_mesh_capacity bounds them for every refinement a desc allows. */
+ASHDEF ash_result ash_get_mesh_into(const ash_sheet *sheet, ash_mesh_buffers *buffers);
+
+/* The largest vertex and triangle counts any mesh of a sheet made from desc can have (the
+   sheet uniform at desc->max_level: a fan leaf never has more than the cells it spans would).
+   RANGE if desc is not valid or the counts do not fit an int. */
+ASHDEF ash_result ash_mesh_capacity(const ash_desc *desc, int *max_vertices, int *max_triangles);
+
+/* A number that changes when, and only when, the mesh's vertex set and triangles change
+   (refinement, coarsening): while it holds, vertex and triangle counts, indices, uvs and
+   levels are those of the last mesh, and only positions and normals move. 0 for NULL. */
+ASHDEF uint64_t ash_mesh_topology(const ash_sheet *sheet);
 
 /* The refinement map: the level of each cell of the parameter domain at the grid's full room,
    w = (nx-1) 2^room by h = (ny-1) 2^room, row-major with v rows. With out NULL only w and h
@@ -920,6 +952,7 @@ typedef struct ash__spring { double rest, damping; int32_t a, b; uint8_t level, 
     X(int32_t,     by_level,   CORE,     1,  ASH__NO_FILL, 0) /* the same, bucketed by level */ \
     X(int32_t,     work,       CORE,     1,  ASH__NO_FILL, 0) /* candidates of a batch */ \
     X(int32_t,     work2,      CORE,     1,  ASH__NO_FILL, 0) /* its re-run set */ \
+    X(int32_t,     mesh_vid,   NODE,     1,  ASH__NO_FILL, 0) /* a mesh's node -> vertex */ \
     X(ash__undo,   undo,       CORE,     1,  ASH__NO_FILL, 0) /* level changes of a call */ \
     X(int32_t,     leaf,       CORE,     3,  ASH__NO_FILL, 0) /* leaf cells (i, j, level) */ \
     X(float,       leaf_box,   CORE,     6,  ASH__NO_FILL, 0) /* their bounds this sub-step */ \
@@ -7246,13 +7279,20 @@ ASHDEF uint64_t ash_state_hash(const ash_sheet *s)
 
 /* >>mesh ------------------------------------------------------------------------------- */
 
+/* Where a mesh goes: strided float arrays (any but positions may be NULL). */
+typedef struct ash__mesh_out {
+    float *pos, *nrm, *uv;
+    uint8_t *lev;
+    uint32_t *idx;
+    int ps, ns, us; /* floats between vertices */
+} ash__mesh_out;
+
 typedef struct ash__mesh_ctx {
-    int32_t *vid;       /* grid index -> vertex, -1 if none */
+    int32_t *vid;       /* grid index -> vertex, -1 if none (the grid's mesh_vid) */
     int nverts, ntris, ncentres;
-    int pass;           /* 0: mark corners, 1: count, 2: emit */
-    ash_mesh *m;
-    int32_t *ring;      /* boundary of one leaf */
-    int ring_cap;
+    int emit;           /* 0: count, 1: write into out */
+    ash__mesh_out out;
+    int32_t *ring;      /* boundary of one leaf (the grid's work: at least 4 (2^room + 1)^2 / 4) */
 } ash__mesh_ctx;
 
 /* Collects the vertices on the boundary of leaf (i, j, lev) counter-clockwise from (i, j). */
@@ -7265,11 +7305,19 @@ static int ash__leaf_ring(ash_sheet *s, ash__mesh_ctx *c, int i, int j, int lev)
     for (e = 0; e < 4; e++) {
         for (t = 0; t < sp; t++) {
             int32_t v = c->vid[ash__idx(g, pi, pj)];
-            if (v >= 0 && n < c->ring_cap) c->ring[n++] = v;
+            if (v >= 0) c->ring[n++] = v;
             pi += ex[e]; pj += ey[e];
         }
     }
     return n;
+}
+
+static void ash__mesh_put(const ash__mesh_out *o, int v, const float p[3], float u, float w, int level)
+{
+    int m;
+    for (m = 0; m < 3; m++) o->pos[(size_t)v * (size_t)o->ps + (size_t)m] = p[m];
+    if (o->uv) { o->uv[(size_t)v * (size_t)o->us] = u; o->uv[(size_t)v * (size_t)o->us + 1] = w; }
+    if (o->lev) o->lev[v] = (uint8_t)level;
 }
 
 static void ash__mesh_vertex(ash_sheet *s, ash__mesh_ctx *c, int i, int j, int lev)
@@ -7277,18 +7325,16 @@ static void ash__mesh_vertex(ash_sheet *s, ash__mesh_ctx *c, int i, int j, int l
     const ash__grid *g = &s->g;
     size_t idx = ash__idx(g, i, j);
     double st[6];
+    float p[3];
     int v;
     if (c->vid[idx] >= 0) return;
     v = c->nverts++;
     c->vid[idx] = v;
-    if (c->pass != 2) return;
+    if (!c->emit) return;
     ash__state_at(s, &g->buf[s->cur], i, j, st);
-    c->m->positions[3 * v] = (float)st[0];
-    c->m->positions[3 * v + 1] = (float)st[1];
-    c->m->positions[3 * v + 2] = (float)st[2];
-    c->m->uvs[2 * v] = (float)i / (float)(g->core_w - 1);
-    c->m->uvs[2 * v + 1] = (float)j / (float)(g->core_h - 1);
-    c->m->levels[v] = (uint8_t)(ash__active(g, idx) ? g->level[idx] : lev);
+    p[0] = (float)st[0]; p[1] = (float)st[1]; p[2] = (float)st[2];
+    ash__mesh_put(&c->out, v, p, (float)i / (float)(g->core_w - 1), (float)j / (float)(g->core_h - 1),
+                  ash__active(g, idx) ? g->level[idx] : lev);
 }
 
 static void ash__mesh_mark(ash_sheet *s, void *ctx, int i, int j, int lev)
@@ -7300,8 +7346,8 @@ static void ash__mesh_mark(ash_sheet *s, void *ctx, int i, int j, int lev)
 
 static void ash__mesh_tri(ash__mesh_ctx *c, int a, int b, int d)
 {
-    if (c->pass == 2) {
-        uint32_t *t = c->m->indices + 3 * c->ntris;
+    if (c->emit) {
+        uint32_t *t = c->out.idx + 3 * (size_t)c->ntris;
         t[0] = (uint32_t)a; t[1] = (uint32_t)b; t[2] = (uint32_t)d;
     }
     c->ntris++;
@@ -7320,46 +7366,71 @@ static void ash__mesh_leaf(ash_sheet *s, void *ctx, int i, int j, int lev)
         /* a finer neighbour put points on this leaf's edges: fan around the leaf's centre, a
            vertex bilinear in the corners, so no vertex sits on another triangle's edge */
         int ctr = c->nverts + c->ncentres;
-        if (c->pass == 2) {
+        if (c->emit) {
             const ash__grid *g = &s->g;
-            int sp = 1 << (g->room - lev), m, ci[4], cj[4], corner[4];
+            const ash__mesh_out *o = &c->out;
+            int sp = 1 << (g->room - lev), m, q, ci[4], cj[4];
+            float p[3] = {0, 0, 0};
             ash__cell_corners(i, j, sp, ci, cj);
-            for (m = 0; m < 4; m++) corner[m] = c->vid[ash__idx(g, ci[m], cj[m])];
-            for (m = 0; m < 3; m++) {
-                c->m->positions[3 * ctr + m] = 0.25f * (c->m->positions[3 * corner[0] + m] + c->m->positions[3 * corner[1] + m] +
-                                                        c->m->positions[3 * corner[2] + m] + c->m->positions[3 * corner[3] + m]);
+            for (q = 0; q < 4; q++) {
+                size_t corner = (size_t)c->vid[ash__idx(g, ci[q], cj[q])];
+                for (m = 0; m < 3; m++) p[m] += 0.25f * o->pos[corner * (size_t)o->ps + (size_t)m];
             }
-            c->m->uvs[2 * ctr] = ((float)i + 0.5f * (float)sp) / (float)(g->core_w - 1);
-            c->m->uvs[2 * ctr + 1] = ((float)j + 0.5f * (float)sp) / (float)(g->core_h - 1);
-            c->m->levels[ctr] = (uint8_t)lev;
+            ash__mesh_put(o, ctr, p, ((float)i + 0.5f * (float)sp) / (float)(g->core_w - 1),
+                          ((float)j + 0.5f * (float)sp) / (float)(g->core_h - 1), lev);
         }
         c->ncentres++;
         for (k = 0; k < n; k++) ash__mesh_tri(c, ctr, c->ring[k], c->ring[(k + 1) % n]);
     }
 }
 
-static void ash__mesh_normals(ash_mesh *m)
+static void ash__mesh_normals(const ash__mesh_out *o, int nv, int nt)
 {
-    int t, v;
-    memset(m->normals, 0, sizeof(float) * 3 * (size_t)m->vertex_count);
-    for (t = 0; t < m->triangle_count; t++) {
-        const uint32_t *ix = m->indices + 3 * t;
-        const float *a = m->positions + 3 * ix[0], *b = m->positions + 3 * ix[1], *c = m->positions + 3 * ix[2];
+    int t, v, k, q;
+    size_t ps = (size_t)o->ps, ns = (size_t)o->ns;
+    for (v = 0; v < nv; v++) for (k = 0; k < 3; k++) o->nrm[(size_t)v * ns + (size_t)k] = 0;
+    for (t = 0; t < nt; t++) {
+        const uint32_t *ix = o->idx + 3 * (size_t)t;
+        const float *a = o->pos + ix[0] * ps, *b = o->pos + ix[1] * ps, *c = o->pos + ix[2] * ps;
         double e1[3], e2[3], n[3];
-        int k, q;
         for (k = 0; k < 3; k++) { e1[k] = b[k] - a[k]; e2[k] = c[k] - a[k]; }
         n[0] = e1[1] * e2[2] - e1[2] * e2[1];
         n[1] = e1[2] * e2[0] - e1[0] * e2[2];
         n[2] = e1[0] * e2[1] - e1[1] * e2[0];
         for (q = 0; q < 3; q++)
-            for (k = 0; k < 3; k++) m->normals[3 * ix[q] + k] += (float)n[k];
+            for (k = 0; k < 3; k++) o->nrm[ix[q] * ns + (size_t)k] += (float)n[k];
     }
-    for (v = 0; v < m->vertex_count; v++) {
-        float *n = m->normals + 3 * v;
+    for (v = 0; v < nv; v++) {
+        float *n = o->nrm + (size_t)v * ns;
         double len = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]);
         if (len > 0) { n[0] = (float)(n[0] / len); n[1] = (float)(n[1] / len); n[2] = (float)(n[2] / len); }
         else { n[0] = 0; n[1] = 0; n[2] = 1; }
     }
+}
+
+/* One walk over the leaves: counts (emit 0) or writes (emit 1) the mesh. */
+static void ash__mesh_walk(ash_sheet *s, ash__mesh_ctx *c)
+{
+    size_t k;
+    for (k = 0; k < s->g.nodes; k++) c->vid[k] = -1;
+    c->nverts = c->ntris = c->ncentres = 0;
+    ash__walk_leaves(s, c, ash__mesh_mark);
+    ash__walk_leaves(s, c, ash__mesh_leaf);
+}
+
+/* A mesh walk on the grid's scratch: no allocation. */
+static void ash__mesh_init(ash_sheet *s, ash__mesh_ctx *c)
+{
+    memset(c, 0, sizeof *c);
+    c->vid = s->g.mesh_vid;
+    c->ring = s->g.work;
+}
+
+static void ash__mesh_emit(ash_sheet *s, ash__mesh_ctx *c)
+{
+    c->emit = 1;
+    ash__mesh_walk(s, c);
+    if (c->out.nrm) ash__mesh_normals(&c->out, c->nverts + c->ncentres, c->ntris);
 }
 
 ASHDEF void ash_mesh_free(const ash_sheet *s, ash_mesh *m)
@@ -7378,53 +7449,83 @@ ASHDEF void ash_mesh_free(const ash_sheet *s, ash_mesh *m)
 
 ASHDEF ash_result ash_get_mesh(const ash_sheet *cs, ash_mesh *out)
 {
-    ash_sheet *s = (ash_sheet *)cs; /* the walk helpers take a mutable sheet; nothing is written */
+    ash_sheet *s = (ash_sheet *)cs; /* the walk writes only the grid's mesh scratch */
     ash__mesh_ctx c;
-    size_t k, nodes;
-    int ring_cap;
     if (!s || !out) return ASH_ERR_NULL;
     memset(out, 0, sizeof *out);
-    memset(&c, 0, sizeof c);
-    nodes = s->g.nodes;
-    ring_cap = 4 * (1 << s->g.room) + 4;
-    c.vid = (int32_t *)ash__alloc(&s->al, sizeof(int32_t) * nodes);
-    c.ring = (int32_t *)ash__alloc(&s->al, sizeof(int32_t) * (size_t)ring_cap);
-    if (!c.vid || !c.ring) {
-        ash__free(&s->al, c.vid, sizeof(int32_t) * nodes);
-        ash__free(&s->al, c.ring, sizeof(int32_t) * (size_t)ring_cap);
+    ash__mesh_init(s, &c);
+    ash__mesh_walk(s, &c);
+    out->vertex_count = c.nverts + c.ncentres;
+    out->triangle_count = c.ntris;
+    out->positions = (float *)ash__alloc(&s->al, sizeof(float) * 3 * (size_t)out->vertex_count);
+    out->normals = (float *)ash__alloc(&s->al, sizeof(float) * 3 * (size_t)out->vertex_count);
+    out->uvs = (float *)ash__alloc(&s->al, sizeof(float) * 2 * (size_t)out->vertex_count);
+    out->levels = (uint8_t *)ash__alloc(&s->al, (size_t)out->vertex_count);
+    out->indices = (uint32_t *)ash__alloc(&s->al, sizeof(uint32_t) * 3 * (size_t)out->triangle_count);
+    if (!out->positions || !out->normals || !out->uvs || !out->levels || !out->indices) {
+        ash_mesh_free(s, out);
         return ash__fail(s, ASH_ERR_NOMEM, "ash_get_mesh: out of memory");
     }
-    c.ring_cap = ring_cap;
-    c.m = out;
-    for (c.pass = 0; c.pass < 3; c.pass += 2) {
-        for (k = 0; k < nodes; k++) c.vid[k] = -1;
-        c.nverts = c.ntris = c.ncentres = 0;
-        ash__walk_leaves(s, &c, ash__mesh_mark);
-        if (c.pass == 0) {
-            int nv = c.nverts;
-            ash__walk_leaves(s, &c, ash__mesh_leaf);
-            out->vertex_count = nv + c.ncentres;
-            out->triangle_count = c.ntris;
-            out->positions = (float *)ash__alloc(&s->al, sizeof(float) * 3 * (size_t)out->vertex_count);
-            out->normals = (float *)ash__alloc(&s->al, sizeof(float) * 3 * (size_t)out->vertex_count);
-            out->uvs = (float *)ash__alloc(&s->al, sizeof(float) * 2 * (size_t)out->vertex_count);
-            out->levels = (uint8_t *)ash__alloc(&s->al, (size_t)out->vertex_count);
-            out->indices = (uint32_t *)ash__alloc(&s->al, sizeof(uint32_t) * 3 * (size_t)out->triangle_count);
-            if (!out->positions || !out->normals || !out->uvs || !out->levels || !out->indices) {
-                ash_mesh_free(s, out);
-                ash__free(&s->al, c.vid, sizeof(int32_t) * nodes);
-                ash__free(&s->al, c.ring, sizeof(int32_t) * (size_t)ring_cap);
-                return ash__fail(s, ASH_ERR_NOMEM, "ash_get_mesh: out of memory");
-            }
-        } else {
-            c.ntris = 0;
-            ash__walk_leaves(s, &c, ash__mesh_leaf);
-        }
-    }
-    ash__mesh_normals(out);
-    ash__free(&s->al, c.vid, sizeof(int32_t) * nodes);
-    ash__free(&s->al, c.ring, sizeof(int32_t) * (size_t)ring_cap);
+    c.out.pos = out->positions; c.out.nrm = out->normals; c.out.uv = out->uvs;
+    c.out.lev = out->levels; c.out.idx = out->indices;
+    c.out.ps = c.out.ns = 3; c.out.us = 2;
+    ash__mesh_emit(s, &c);
     return ASH_OK;
+}
+
+ASHDEF ash_result ash_get_mesh_into(const ash_sheet *cs, ash_mesh_buffers *b)
+{
+    ash_sheet *s = (ash_sheet *)cs;
+    ash__mesh_ctx c;
+    if (!s) return ASH_ERR_NULL;
+    if (!b) return ash__fail(s, ASH_ERR_NULL, "ash_get_mesh_into: buffers is NULL");
+    if (!b->positions || !b->indices)
+        return ash__fail(s, ASH_ERR_NULL, "ash_get_mesh_into: buffers->%s is NULL", b->positions ? "indices" : "positions");
+    if (b->stride != 0 && b->stride < 3)
+        return ash__fail(s, ASH_ERR_RANGE, "ash_get_mesh_into: buffers->stride must be 0 or >= 3 floats (got %d)", b->stride);
+    ash__mesh_init(s, &c);
+    ash__mesh_walk(s, &c);
+    b->vertex_count = c.nverts + c.ncentres;
+    b->triangle_count = c.ntris;
+    if (b->vertex_capacity < b->vertex_count || b->triangle_capacity < b->triangle_count)
+        return ash__fail(s, ASH_ERR_RANGE, "ash_get_mesh_into: the mesh needs %d vertices and %d triangles, buffers->vertex_capacity "
+                         "is %d and triangle_capacity %d", b->vertex_count, b->triangle_count, b->vertex_capacity, b->triangle_capacity);
+    c.out.pos = b->positions; c.out.nrm = b->normals; c.out.uv = b->uvs;
+    c.out.lev = b->levels; c.out.idx = b->indices;
+    c.out.ps = c.out.ns = b->stride ? b->stride : 3;
+    c.out.us = b->stride ? b->stride : 2;
+    ash__mesh_emit(s, &c);
+    return ASH_OK;
+}
+
+ASHDEF ash_result ash_mesh_capacity(const ash_desc *d, int *max_vertices, int *max_triangles)
+{
+    double w, h;
+    if (!d || ash_desc_check(d, NULL, 0) != ASH_OK) return ASH_ERR_RANGE;
+    w = (double)(d->nx - 1) * ldexp(1.0, d->max_level);
+    h = (double)(d->ny - 1) * ldexp(1.0, d->max_level);
+    if ((w + 1) * (h + 1) > 2147483647.0 || 2 * w * h > 2147483647.0) return ASH_ERR_RANGE;
+    if (max_vertices) *max_vertices = (int)((w + 1) * (h + 1));
+    if (max_triangles) *max_triangles = (int)(2 * w * h);
+    return ASH_OK;
+}
+
+ASHDEF uint64_t ash_mesh_topology(const ash_sheet *s)
+{
+    uint64_t h = 1469598103934665603ull;
+    int k;
+    if (!s) return 0;
+    for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
+        size_t i = (size_t)s->g.active[k];
+        int ii, jj, sh = ASH_MAX_LEVEL - s->g.room;
+        int32_t key[2];
+        uint8_t lev = s->g.level[i];
+        ash__ij(&s->g, i, &ii, &jj);
+        key[0] = ii << sh; key[1] = jj << sh; /* room-independent, as ash_state_hash's */
+        h = ash__fnv(h, key, sizeof key);
+        h = ash__fnv(h, &lev, 1);
+    }
+    return h ? h : 1;
 }
 
 typedef struct ash__cells_ctx { uint8_t *out; int w; } ash__cells_ctx;

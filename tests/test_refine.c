@@ -282,11 +282,148 @@ static void figure5_hanging_sheets(void)
     }
 }
 
+/* ---- caller-owned meshes ---- */
+
+typedef struct counting_alloc { long calls; } counting_alloc;
+static void *count_alloc(void *user, size_t size) { ((counting_alloc *)user)->calls++; return malloc(size); }
+static void count_free(void *user, void *p, size_t size) { (void)user; (void)size; free(p); }
+
+/* A sheet with seeded random refinements (borders at every level pair) after a few steps. */
+static ash_sheet *refined_mesh_sheet(unsigned seed, counting_alloc *ca)
+{
+    ash_desc d = ash_desc_default();
+    ash_sheet *s;
+    int r;
+    d.nx = 7; d.ny = 9;
+    d.allocator.alloc = count_alloc;
+    d.allocator.free = count_free;
+    d.allocator.user = ca;
+    if (ash_create(&d, &s) != ASH_OK) return NULL;
+    srand(seed);
+    for (r = 0; r < 5; r++) {
+        double u = rand() / (double)RAND_MAX * 0.8, v = rand() / (double)RAND_MAX * 0.8;
+        if (ash_refine_region(s, u, v, u + 0.15, v + 0.2, 1 + rand() % 3) != ASH_OK) { ash_destroy(s); return NULL; }
+    }
+    for (r = 0; r < 3; r++) if (ash_step(s) != ASH_OK) { ash_destroy(s); return NULL; }
+    return s;
+}
+
+/* ash_get_mesh_into writes exactly ash_get_mesh's mesh, packed or interleaved, allocating
+   nothing; a short buffer gets RANGE with the counts it needs and is not written; the
+   counts never pass ash_mesh_capacity, which a uniform max-level sheet meets exactly. */
+static void mesh_into_caller_buffers_matches_get_mesh(void)
+{
+    unsigned seed;
+    for (seed = 1; seed <= 4; seed++) {
+        counting_alloc ca = {0};
+        ash_sheet *s = refined_mesh_sheet(seed, &ca);
+        ash_mesh m;
+        ash_mesh_buffers b;
+        float *pos, *nrm, *uv, *inter;
+        uint8_t *lev;
+        uint32_t *idx;
+        int nv, nt, v, k, maxv, maxt;
+        long before;
+        uint64_t h;
+        ENSURE(s != NULL);
+        ENSURE_OK(ash_get_mesh(s, &m));
+        nv = m.vertex_count; nt = m.triangle_count;
+        ENSURE(ash_mesh_capacity(NULL, &maxv, &maxt) == ASH_ERR_RANGE);
+        {
+            ash_desc d = ash_get_desc(s);
+            ENSURE_OK(ash_mesh_capacity(&d, &maxv, &maxt));
+            ENSURE_MSG(nv <= maxv && nt <= maxt, "seed %u: %d vertices, %d triangles past the capacity %d, %d", seed, nv, nt, maxv, maxt);
+        }
+        pos = (float *)malloc(sizeof(float) * 3 * (size_t)nv); nrm = (float *)malloc(sizeof(float) * 3 * (size_t)nv);
+        uv = (float *)malloc(sizeof(float) * 2 * (size_t)nv); lev = (uint8_t *)malloc((size_t)nv);
+        idx = (uint32_t *)malloc(sizeof(uint32_t) * 3 * (size_t)nt); inter = (float *)malloc(sizeof(float) * 8 * (size_t)nv);
+        ENSURE(pos && nrm && uv && lev && idx && inter);
+        memset(&b, 0, sizeof b);
+        b.positions = pos; b.normals = nrm; b.uvs = uv; b.levels = lev; b.indices = idx;
+        /* short by one triangle: RANGE, the counts, nothing written, nothing changed */
+        b.vertex_capacity = nv; b.triangle_capacity = nt - 1;
+        memset(idx, 0xAB, sizeof(uint32_t) * 3 * (size_t)nt);
+        h = ash_state_hash(s);
+        ENSURE(ash_get_mesh_into(s, &b) == ASH_ERR_RANGE);
+        ENSURE(b.vertex_count == nv && b.triangle_count == nt && idx[0] == 0xABABABABu && ash_state_hash(s) == h);
+        ENSURE(strstr(ash_last_error(s), "ash_get_mesh_into") == ash_last_error(s));
+        /* packed */
+        b.triangle_capacity = nt;
+        before = ca.calls;
+        ENSURE_OK(ash_get_mesh_into(s, &b));
+        ENSURE_MSG(ca.calls == before, "ash_get_mesh_into allocated %ld times", ca.calls - before);
+        ENSURE(b.vertex_count == nv && b.triangle_count == nt);
+        ENSURE(memcmp(pos, m.positions, sizeof(float) * 3 * (size_t)nv) == 0 && memcmp(nrm, m.normals, sizeof(float) * 3 * (size_t)nv) == 0);
+        ENSURE(memcmp(uv, m.uvs, sizeof(float) * 2 * (size_t)nv) == 0 && memcmp(lev, m.levels, (size_t)nv) == 0);
+        ENSURE(memcmp(idx, m.indices, sizeof(uint32_t) * 3 * (size_t)nt) == 0);
+        /* interleaved: position, normal, uv in 8 floats */
+        memset(&b, 0, sizeof b);
+        b.positions = inter; b.normals = inter + 3; b.uvs = inter + 6; b.indices = idx;
+        b.vertex_capacity = nv; b.triangle_capacity = nt; b.stride = 8;
+        ENSURE_OK(ash_get_mesh_into(s, &b));
+        for (v = 0; v < nv; v++)
+            for (k = 0; k < 3; k++) {
+                ENSURE(inter[8 * v + k] == m.positions[3 * v + k] && inter[8 * v + 3 + k] == m.normals[3 * v + k]);
+                if (k < 2) ENSURE(inter[8 * v + 6 + k] == m.uvs[2 * v + k]);
+            }
+        b.stride = 2;
+        ENSURE(ash_get_mesh_into(s, &b) == ASH_ERR_RANGE);
+        free(pos); free(nrm); free(uv); free(lev); free(idx); free(inter);
+        ash_mesh_free(s, &m);
+        ash_destroy(s);
+    }
+    {   /* the capacity is met exactly by the finest uniform sheet */
+        ash_desc d = ash_desc_default();
+        ash_sheet *s;
+        ash_mesh m;
+        int maxv, maxt;
+        d.nx = 5; d.ny = 4; d.max_level = d.start_level = d.initial_room = 2; d.adaptive = 0;
+        ENSURE_OK(ash_create(&d, &s));
+        ENSURE_OK(ash_get_mesh(s, &m));
+        ENSURE_OK(ash_mesh_capacity(&d, &maxv, &maxt));
+        ENSURE_MSG(m.vertex_count == maxv && m.triangle_count == maxt, "%d, %d against %d, %d", m.vertex_count, m.triangle_count, maxv, maxt);
+        ash_mesh_free(s, &m);
+        ash_destroy(s);
+    }
+}
+
+/* The topology number holds while only positions move and changes with the vertex set. */
+static void mesh_topology_changes_with_the_vertex_set(void)
+{
+    ash_desc d = ash_desc_default();
+    ash_sheet *s;
+    ash_mesh m0, m1;
+    uint64_t t0, t1;
+    int k;
+    d.adaptive = 0;
+    d.coarsen = 0;
+    ENSURE_OK(ash_create(&d, &s));
+    ENSURE_OK(ash_refine_region(s, 0.2, 0.2, 0.4, 0.5, 2));
+    t0 = ash_mesh_topology(s);
+    ENSURE_OK(ash_get_mesh(s, &m0));
+    for (k = 0; k < 5; k++) ENSURE_OK(ash_step(s));
+    ENSURE(ash_mesh_topology(s) == t0);
+    ENSURE_OK(ash_get_mesh(s, &m1));
+    ENSURE(m1.vertex_count == m0.vertex_count && m1.triangle_count == m0.triangle_count);
+    ENSURE(memcmp(m1.indices, m0.indices, sizeof(uint32_t) * 3 * (size_t)m0.triangle_count) == 0);
+    ENSURE(memcmp(m1.uvs, m0.uvs, sizeof(float) * 2 * (size_t)m0.vertex_count) == 0);
+    ENSURE(memcmp(m1.positions, m0.positions, sizeof(float) * 3 * (size_t)m0.vertex_count) != 0);
+    ash_mesh_free(s, &m1);
+    ENSURE_OK(ash_refine_region(s, 0.7, 0.7, 0.8, 0.8, 1));
+    t1 = ash_mesh_topology(s);
+    ENSURE(t1 != t0 && t1 != 0);
+    ENSURE(ash_mesh_topology(NULL) == 0);
+    ash_mesh_free(s, &m0);
+    ash_destroy(s);
+}
+
 TEST_SUITE(refine)
 {
     TEST(activation_does_not_move_the_surface);
     TEST(momentum_across_refinement);
     TEST(split_condition_at_a_known_angle);
     TEST(mesh_is_crack_free);
+    TEST(mesh_into_caller_buffers_matches_get_mesh);
+    TEST(mesh_topology_changes_with_the_vertex_set);
     TEST_SLOW(figure5_hanging_sheets);
 }
