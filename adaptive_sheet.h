@@ -264,7 +264,16 @@
      sheet to hold its message: ash_desc_check(desc, msg, cap) gives it (the field, the rule,
      the unit and the value), and ash_create passes the same text to desc->log. The value
      fields of ash_desc are one table (ash_desc_field_at: type, range, unit, default, doc),
-     which the scene files (tools/ash_scene.h) read their keys from.
+     which the scene files (tools/ash_scene.h) read their keys from; a body's and a shape's
+     real members are two more (ash_body_member_at, ash_shape_member_at). Each call that can
+     fail clears the message first. A user callback (desc.force, a clamp's or pin's path, a
+     body's path) that returns NaN or infinity makes ash_step return NOT_FINITE naming it, the
+     step rolled back. Callbacks run inside ash_step: they may read the state at the start of
+     the sub-step through ash_get_view, and must not call anything that changes the sheet.
+
+   MESHES  ash_get_mesh allocates its arrays; ash_get_mesh_into writes caller buffers (sized
+     once by ash_mesh_capacity, or by the counts it returns when short) and allocates nothing;
+     ash_mesh_topology says when the index buffer must be uploaded again.
 
    THREADS  No globals. A sheet may be used from one thread at a time; different sheets are
      independent.
@@ -541,7 +550,9 @@ ASHDEF ash_result ash_create(const ash_desc *desc, ash_sheet **out);
 /* Frees the sheet and everything it owns. NULL is ignored. */
 ASHDEF void ash_destroy(ash_sheet *sheet);
 
-/* The message of the last failed call on this sheet ("" if none). */
+/* The message of the last failed call on this sheet, naming the call and the field or callback
+   ("ash_add_body: desc.friction_kinetic must be <= ..."). Every call that returns an ash_result
+   clears it when it starts, so after a success it is "". */
 ASHDEF const char *ash_last_error(const ash_sheet *sheet);
 
 /* The fixed message of a result code. */
@@ -1028,7 +1039,24 @@ struct ash_sheet {
     int general_kernels;     /* 1: every force through the general gather (tests compare) */
     struct ash__bending *bend; /* bending pair coefficients (>>bending), NULL without bending */
     char err[256];
+    char garbage[160];       /* this step's first user callback that returned NaN or infinity */
 };
+
+/* Notes the first user callback of a step whose output (n numbers) is not finite: ash_step
+   then refuses the step naming it, rather than reporting the divergence it causes. The
+   callers are const queries of the state; the note is the step's, not the state's. */
+static void ash__note_garbage(const ash_sheet *cs, const double *v, int n, const char *fmt, ...)
+{
+    ash_sheet *s = (ash_sheet *)cs;
+    int k, bad = 0;
+    for (k = 0; k < n; k++) bad |= !(v[k] == v[k] && v[k] - v[k] == 0.0);
+    if (bad && !s->garbage[0]) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(s->garbage, sizeof s->garbage, fmt, ap);
+        va_end(ap);
+    }
+}
 
 static void ash__bodies_snapshot(ash_sheet *s, int restore);
 
@@ -1054,6 +1082,9 @@ static double ash__default_clock(void *user)
 /* Records the message of a failure on the sheet (and logs it); returns r for tail calls. */
 static ash_result ash__say(char *msg, size_t cap, ash_result r, const char *fmt, ...);
 
+/* Every call that can fail starts by clearing the last message: after a success it is "". */
+static void ash__clear_error(const ash_sheet *cs);
+
 static ash_result ash__fail(ash_sheet *s, ash_result r, const char *fmt, ...)
 {
     if (s) {
@@ -1078,6 +1109,9 @@ ASHDEF const char *ash_result_string(ash_result r)
 }
 
 ASHDEF const char *ash_last_error(const ash_sheet *s) { return s ? s->err : "sheet is NULL"; }
+
+/* The message is the calls' report, not the sheet's state: const queries clear it too. */
+static void ash__clear_error(const ash_sheet *cs) { ((ash_sheet *)cs)->err[0] = 0; }
 
 /* >>grid ------------------------------------------------------------------------------- */
 
@@ -1598,6 +1632,7 @@ static void ash__external_force(const ash_sheet *s, const ash__buf *b, size_t id
     pos[0] = b->x[idx]; pos[1] = b->y[idx]; pos[2] = b->z[idx];
     vel[0] = b->vx[idx]; vel[1] = b->vy[idx]; vel[2] = b->vz[idx];
     s->desc.force(s->desc.force_user, u, v, m, pos, vel, t, fe);
+    ash__note_garbage(s, fe, 3, "desc.force returned (%g, %g, %g) N at (u, v) = (%g, %g), t = %g s", fe[0], fe[1], fe[2], u, v, t);
     f[0] += fe[0]; f[1] += fe[1]; f[2] += fe[2];
 }
 
@@ -2128,8 +2163,10 @@ static void ash__advance_clamps(ash_sheet *s, double t, double dtf)
         const ash__clamp *cl = &s->clamps[c];
         size_t i = ash__clamp_idx(g, cl);
         double p[3];
-        if (cl->path) cl->path(cl->user, t + dtf, p);
-        else { p[0] = cl->anchor[0]; p[1] = cl->anchor[1]; p[2] = cl->anchor[2]; }
+        if (cl->path) {
+            cl->path(cl->user, t + dtf, p);
+            ash__note_garbage(s, p, 3, "the path of clamp or pin %d returned (%g, %g, %g) m at t = %g s", c, p[0], p[1], p[2], t + dtf);
+        } else { p[0] = cl->anchor[0]; p[1] = cl->anchor[1]; p[2] = cl->anchor[2]; }
         b->x[i] = p[0]; b->y[i] = p[1]; b->z[i] = p[2];
         b->vx[i] = (p[0] - a->x[i]) / dtf;
         b->vy[i] = (p[1] - a->y[i]) / dtf;
@@ -3751,7 +3788,11 @@ static void ash__body_advance(ash_sheet *s, ash__body *b, double t, double dtf)
 {
     int k;
     if (b->path) {
+        double pose[7];
         b->path(b->path_user, t + dtf, b->b.pos, b->b.q);
+        memcpy(pose, b->b.pos, sizeof b->b.pos);
+        memcpy(pose + 3, b->b.q, sizeof b->b.q);
+        ash__note_garbage(s, pose, 7, "the path of body %d returned a pose with NaN or infinity at t = %g s", (int)(b - s->bodies), t + dtf);
         ash__quat_normalize(b->b.q);
         for (k = 0; k < 3; k++) b->b.vel[k] = (b->b.pos[k] - b->a.pos[k]) / dtf;
         ash__quat_omega(b->a.q, b->b.q, dtf, b->b.w);
@@ -4506,6 +4547,7 @@ ASHDEF ash_result ash_add_body(ash_sheet *s, const ash_body_desc *d, int *id)
     ash_result r;
     int k;
     if (!s) return ASH_ERR_NULL;
+    ash__clear_error(s);
     if (!d) return ash__fail(s, ASH_ERR_NULL, "ash_add_body: desc is NULL");
     {
         char msg[160];
@@ -4583,6 +4625,7 @@ ASHDEF double ash_max_penetration(const ash_sheet *s)
 ASHDEF ash_result ash_set_feature_refinement(ash_sheet *s, double distance)
 {
     if (!s) return ASH_ERR_NULL;
+    ash__clear_error(s);
     if (!ash__finite(distance)) return ash__fail(s, ASH_ERR_NOT_FINITE, "ash_set_feature_refinement: distance is not finite");
     if (distance < 0) return ash__fail(s, ASH_ERR_RANGE, "ash_set_feature_refinement: distance must be >= 0 m");
     s->feature_distance = distance;
@@ -5591,8 +5634,10 @@ static ash_result ash__imp_clamp_targets(ash_sheet *s, ash__implicit *im, double
         const ash__clamp *cl = &s->clamps[c];
         size_t i = ash__clamp_idx(g, cl);
         double p[3];
-        if (cl->path) cl->path(cl->user, t + h, p);
-        else for (m = 0; m < 3; m++) p[m] = cl->anchor[m];
+        if (cl->path) {
+            cl->path(cl->user, t + h, p);
+            ash__note_garbage(s, p, 3, "the path of clamp or pin %d returned (%g, %g, %g) m at t = %g s", c, p[0], p[1], p[2], t + h);
+        } else for (m = 0; m < 3; m++) p[m] = cl->anchor[m];
         im->clamp[c].idx = i;
         im->clamp[c].dv[0] = (p[0] - a->x[i]) / h - a->vx[i];
         im->clamp[c].dv[1] = (p[1] - a->y[i]) / h - a->vy[i];
@@ -6457,18 +6502,28 @@ static void ash__end_stats(ash_sheet *s, double t0)
     st->grid_nodes = (int)s->g.core_nodes;
 }
 
+/* A user callback returned NaN or infinity during the step: it is undone and the callback named. */
+static ash_result ash__refuse_garbage(ash_sheet *s)
+{
+    ash__rollback(s);
+    return ash__fail(s, ASH_ERR_NOT_FINITE, "ash_step: %s; the step was rolled back", s->garbage);
+}
+
 ASHDEF ash_result ash_step(ash_sheet *s)
 {
     double t0;
     int64_t tau, end;
     ash_result r;
     if (!s) return ASH_ERR_NULL;
+    ash__clear_error(s);
     t0 = ash__now(s);
     r = ash__snapshot(s);
     if (r != ASH_OK) return ash__fail(s, r, "ash_step: no memory for the rollback snapshot");
+    s->garbage[0] = 0;
     ash__begin_stats(s);
     if (!ash__integ(s)->multirate) {
         r = ash__implicit_step(s);
+        if (r != ASH_OK && s->garbage[0]) return ash__refuse_garbage(s);
         if (r != ASH_OK) {
             char why[sizeof s->err];
             memcpy(why, s->err, sizeof why);
@@ -6479,6 +6534,7 @@ ASHDEF ash_result ash_step(ash_sheet *s)
     end = ash__integ(s)->multirate ? (int64_t)s->desc.substeps << s->desc.max_level : 0;
     for (tau = 0; tau < end;) {
         r = ash__substep(s, tau, s->time);
+        if (r != ASH_OK && s->garbage[0]) return ash__refuse_garbage(s);
         if (r != ASH_OK) {
             ash__rollback(s);
             return ash__fail(s, r, "ash_step: refinement failed (%s); the step was rolled back",
@@ -6488,6 +6544,7 @@ ASHDEF ash_result ash_step(ash_sheet *s)
         ash__bodies_commit(s);
         tau += (int64_t)1 << (s->desc.max_level - s->finest);
     }
+    if (s->garbage[0]) return ash__refuse_garbage(s);
     if (!ash__all_finite(s)) {
         ash__rollback(s);
         return ash__fail(s, ASH_ERR_DIVERGED,
@@ -6727,6 +6784,10 @@ static ash_result ash__check_stability(const ash_desc *d, char *msg, size_t cap)
     if (!ash__integrators[d->integrator].stable) return ASH_OK;
     bound = ash_stable_substep(d);
     if (d->substeps == 0 || d->check_stability) {
+        if (!(bound > 0) && d->bending > 0 && !(d->drag > 0))
+            return ash__say(msg, cap, ASH_ERR_UNSTABLE, "desc.drag: %s Euler with bending has no stable sub-step without drag (the "
+                            "bending modes out of the plane have no dashpot; got %g 1/s; set desc.drag > 0, desc.bending = 0 or "
+                            "use the symplectic integrator)", name, d->drag);
         if (!(bound > 0))
             return ash__say(msg, cap, ASH_ERR_UNSTABLE, "desc.damping: %s Euler has no stable sub-step without damping (got %g N s/m; "
                             "raise desc.damping or use the symplectic integrator)", name, d->damping);
@@ -6966,6 +7027,7 @@ static ash_result ash__unpin_idx(ash_sheet *s, size_t idx, const char *call)
 ASHDEF ash_result ash_clamp(ash_sheet *s, int i, int j, ash_path_fn path, void *user)
 {
     if (!s) return ASH_ERR_NULL;
+    ash__clear_error(s);
     if (i < 0 || j < 0 || i >= s->desc.nx || j >= s->desc.ny)
         return ash__fail(s, ASH_ERR_RANGE, "ash_clamp: (%d, %d) is outside the %d x %d grid", i, j, s->desc.nx, s->desc.ny);
     return ash__pin_idx(s, ash__idx(&s->g, i << s->g.room, j << s->g.room), path, user, "ash_clamp");
@@ -6974,6 +7036,7 @@ ASHDEF ash_result ash_clamp(ash_sheet *s, int i, int j, ash_path_fn path, void *
 ASHDEF ash_result ash_unclamp(ash_sheet *s, int i, int j)
 {
     if (!s) return ASH_ERR_NULL;
+    ash__clear_error(s);
     if (i < 0 || j < 0 || i >= s->desc.nx || j >= s->desc.ny ||
         ash__find_clamp(s, i << ASH_MAX_LEVEL, j << ASH_MAX_LEVEL) < 0)
         return ash__fail(s, ASH_ERR_RANGE, "ash_unclamp: (%d, %d) is not clamped", i, j);
@@ -6983,6 +7046,7 @@ ASHDEF ash_result ash_unclamp(ash_sheet *s, int i, int j)
 ASHDEF ash_result ash_pin(ash_sheet *s, int k, ash_path_fn path, void *user)
 {
     if (!s) return ASH_ERR_NULL;
+    ash__clear_error(s);
     if (k < 0 || k >= s->level_start[ASH_MAX_LEVEL + 1])
         return ash__fail(s, ASH_ERR_RANGE, "ash_pin: point %d is not active (0..%d)", k, s->level_start[ASH_MAX_LEVEL + 1] - 1);
     return ash__pin_idx(s, (size_t)s->g.active[k], path, user, "ash_pin");
@@ -6991,6 +7055,7 @@ ASHDEF ash_result ash_pin(ash_sheet *s, int k, ash_path_fn path, void *user)
 ASHDEF ash_result ash_unpin(ash_sheet *s, int k)
 {
     if (!s) return ASH_ERR_NULL;
+    ash__clear_error(s);
     if (k < 0 || k >= s->level_start[ASH_MAX_LEVEL + 1])
         return ash__fail(s, ASH_ERR_RANGE, "ash_unpin: point %d is not active (0..%d)", k, s->level_start[ASH_MAX_LEVEL + 1] - 1);
     return ash__unpin_idx(s, (size_t)s->g.active[k], "ash_unpin");
@@ -7003,6 +7068,7 @@ ASHDEF ash_result ash_refine_region(ash_sheet *s, double u0, double v0, double u
 {
     ash_result r;
     if (!s) return ASH_ERR_NULL;
+    ash__clear_error(s);
     if (!ash__finite(u0) || !ash__finite(v0) || !ash__finite(u1) || !ash__finite(v1))
         return ash__fail(s, ASH_ERR_NOT_FINITE, "ash_refine_region: a bound is NaN or infinite");
     if (u0 < 0 || v0 < 0 || u1 > 1 || v1 > 1 || u0 > u1 || v0 > v1)
@@ -7047,6 +7113,7 @@ ASHDEF ash_result ash_set_point(ash_sheet *s, int k, const double pos[3], const 
     ash__buf *b;
     size_t i;
     if (!s) return ASH_ERR_NULL;
+    ash__clear_error(s);
     if (k < 0 || k >= s->level_start[ASH_MAX_LEVEL + 1])
         return ash__fail(s, ASH_ERR_RANGE, "ash_set_point: point %d is not active", k);
     if ((pos && !ash__finite3(pos)) || (vel && !ash__finite3(vel)))
@@ -7452,6 +7519,7 @@ ASHDEF ash_result ash_get_mesh(const ash_sheet *cs, ash_mesh *out)
     ash_sheet *s = (ash_sheet *)cs; /* the walk writes only the grid's mesh scratch */
     ash__mesh_ctx c;
     if (!s || !out) return ASH_ERR_NULL;
+    ash__clear_error(s);
     memset(out, 0, sizeof *out);
     ash__mesh_init(s, &c);
     ash__mesh_walk(s, &c);
@@ -7478,6 +7546,7 @@ ASHDEF ash_result ash_get_mesh_into(const ash_sheet *cs, ash_mesh_buffers *b)
     ash_sheet *s = (ash_sheet *)cs;
     ash__mesh_ctx c;
     if (!s) return ASH_ERR_NULL;
+    ash__clear_error(s);
     if (!b) return ash__fail(s, ASH_ERR_NULL, "ash_get_mesh_into: buffers is NULL");
     if (!b->positions || !b->indices)
         return ash__fail(s, ASH_ERR_NULL, "ash_get_mesh_into: buffers->%s is NULL", b->positions ? "indices" : "positions");
@@ -7543,6 +7612,7 @@ ASHDEF ash_result ash_get_cell_levels(const ash_sheet *cs, uint8_t *out, size_t 
     ash_sheet *s = (ash_sheet *)cs;
     ash__cells_ctx c;
     if (!s || !w || !h) return ASH_ERR_NULL;
+    ash__clear_error(s);
     *w = s->g.core_w - 1;
     *h = s->g.core_h - 1;
     if (!out) return ASH_OK;

@@ -281,6 +281,77 @@ static void every_body_and_shape_member_is_checked(void)
     ash_destroy(s);
 }
 
+/* User callbacks that return garbage: a force, a clamp's path and a body's path that give NaN or
+   infinity after the first step. Under every integrator the step is refused with NOT_FINITE
+   and a message naming the callback, the sheet is rolled back (its hash unchanged), and the
+   next step, with the callback well again, runs. */
+typedef struct garbage { int on; double value; } garbage;
+static void garbage_force(void *user, double u, double v, double m, const double p[3], const double w[3], double t, double f[3])
+{
+    const garbage *g = (const garbage *)user;
+    (void)m; (void)p; (void)w; (void)t;
+    f[0] = f[1] = 0;
+    f[2] = g->on && u > 0.4 && v > 0.6 ? g->value : 0.001;
+}
+static void garbage_path(void *user, double t, double p[3])
+{
+    const garbage *g = (const garbage *)user;
+    p[0] = 0; p[1] = g->on ? g->value : 0; p[2] = 0.01 * t;
+}
+static void garbage_body_path(void *user, double t, double pos[3], double q[4])
+{
+    const garbage *g = (const garbage *)user;
+    pos[0] = pos[1] = 0; pos[2] = -1 - t;
+    q[0] = 1; q[1] = q[2] = 0; q[3] = g->on ? g->value : 0;
+}
+
+static void callbacks_returning_garbage_are_named(void)
+{
+    static const char *const want[3] = {"ash_step: desc.force returned", "ash_step: the path of clamp or pin 0 returned",
+                                        "ash_step: the path of body 0 returned"};
+    int integ, which, bad;
+    for (integ = 0; integ < ASH_INTEGRATOR_COUNT; integ++)
+        for (which = 0; which < 3; which++)
+            for (bad = 0; bad < 2; bad++) {
+                garbage g = {0, bad ? HUGE_VAL : nan("")};
+                ash_desc d = ash_desc_default();
+                ash_sheet *s;
+                uint64_t h;
+                ash_result r;
+                d.integrator = (ash_integrator)integ;
+                d.drag = 0.5; /* explicit Euler needs it with bending */
+                if (which == 0) { d.force = garbage_force; d.force_user = &g; }
+#ifndef ASH_USE_CHOLMOD
+                if (integ == ASH_IMPLICIT_EULER) continue;
+#endif
+                ENSURE_OK(ash_create(&d, &s));
+                if (which == 1) ENSURE_OK(ash_clamp(s, 0, 0, garbage_path, &g));
+                if (which == 2) {
+                    ash_body_desc b = ash_body_desc_default();
+                    ash_shape sh;
+                    memset(&sh, 0, sizeof sh);
+                    sh.type = ASH_SHAPE_SPHERE;
+                    sh.radius = 0.1;
+                    b.shapes = &sh;
+                    b.shape_count = 1;
+                    b.path = garbage_body_path;
+                    b.path_user = &g;
+                    ENSURE_OK(ash_add_body(s, &b, NULL));
+                }
+                ENSURE_OK(ash_step(s));
+                h = ash_state_hash(s);
+                g.on = 1;
+                r = ash_step(s);
+                ENSURE_MSG(r == ASH_ERR_NOT_FINITE && strstr(ash_last_error(s), want[which]) == ash_last_error(s),
+                           "integrator %d, callback %d, %s: code %d, '%s'", integ, which, bad ? "inf" : "NaN", (int)r, ash_last_error(s));
+                ENSURE(ash_state_hash(s) == h);
+                g.on = 0;
+                ENSURE_OK(ash_step(s));
+                ENSURE_MSG(ash_last_error(s)[0] == 0, "a successful step left '%s'", ash_last_error(s)); /* cleared */
+                ash_destroy(s);
+            }
+}
+
 /* ash_add_body and the other body calls: each bad value gets its code, and neither the sheet's
    state nor its bodies change. */
 static void bodies_reject_bad_input_and_keep_state(void)
@@ -779,6 +850,10 @@ static void desc_check_rules_across_fields(void)
     char msg[256], logged[256];
     d = ash_desc_paper(); d.stiffness = -100;
     ENSURE(ash_desc_check(&d, msg, sizeof msg) == ASH_ERR_RANGE && strcmp(msg, "desc.stiffness must be > 0 N/m (got -100)") == 0);
+    d = ash_desc_default(); d.integrator = ASH_EXPLICIT_EULER; /* the cloth's bending modes need drag under forward Euler */
+    ENSURE(desc_fails(&d, ASH_ERR_UNSTABLE, "desc.drag:", "bending", "got 0 1/s", msg));
+    d.drag = 0.5;
+    ENSURE(ash_desc_check(&d, msg, sizeof msg) == ASH_OK);
     d = ash_desc_paper(); d.axis_u[0] = 2;
     ENSURE(desc_fails(&d, ASH_ERR_RANGE, "desc.axis_u ", "unit vector", NULL, msg));
     d = ash_desc_paper(); d.start_level = 4;
@@ -813,6 +888,7 @@ TEST_SUITE(errors)
     TEST(sheet_calls_reject_bad_input_and_keep_state);
     TEST(bodies_reject_bad_input_and_keep_state);
     TEST(every_body_and_shape_member_is_checked);
+    TEST(callbacks_returning_garbage_are_named);
     TEST(huge_bodies_do_not_break_the_step);
     TEST(wrong_order_and_null_calls);
     TEST(rejected_calls_leave_no_trace_in_the_run);
