@@ -271,6 +271,8 @@ static void runs_row(bench *b, const bench_rec *r)
     fflush(b->runs_csv);
 }
 
+double bench_substeps_per_step(const bench_sim_out *o) { return o->steps > 0 ? (double)o->substeps / o->steps : 0; }
+
 const char *bench_status_text(const bench_rec *r, char *buf, size_t cap)
 {
     if (r->o.status == BENCH_OK) snprintf(buf, cap, "%s", "");

@@ -26,17 +26,23 @@ typedef struct eq_scene {
 } eq_scene;
 
 /* The scenes, one line each. The paper-model scenes say explicit Euler (their files do too) so
-   that their runs are Table 1's and the sweep's, run once. Each scene costs its reference four
-   times (with the three perturbations): the cloth stand-ins run to level 2 (as
-   bench_coarsen.c runs crease_lift) because at level 3 one uniform run took 136 s (crease,
-   330 steps) and 72 s (hang, 1488 sub-steps a step) of CPU, 830 s for the four of both, more
-   than the rest of the benchmark; --more runs them to level 3. */
+   that their runs are Table 1's and the sweep's, run once. The cloth scenes are the files' own
+   cloth (consistent rule, symplectic Euler, coarsening in contact) and make the headline. Each
+   scene costs its reference four times (with the three perturbations), and under the
+   consistent rule a level costs about 8x the one below it (4x the points, 2x the sub-steps), so
+   the cloth runs to level 2 and --more runs it to the files' level 3: one uniform level-3 run
+   took 36 s (cup), 62 s (poles), 29 s (edge drape), 19 s (rod drape) and 174 s (curtain, 81 x 113
+   points) of CPU (ash_run, user time), so the four of each scene alone are 21 minutes; level 2
+   took 2-6 s a run. */
 static const eq_scene eq_scenes[] = {
-    /* file              name      steps  rule              integrator         kind            max level, --more */
-    {"fig6_cup.ini",     "cup",    -1,    BENCH_PAPER,      BENCH_EXPLICIT,    EQ_PAPER_MODEL, 3, 3},
-    {"fig7_poles.ini",   "poles",  -1,    BENCH_PAPER,      BENCH_EXPLICIT,    EQ_PAPER_MODEL, 3, 3},
-    {"crease_lift.ini",  "crease", -1,    BENCH_CONSISTENT, BENCH_FILE_INTEG,  EQ_CLOTH,       2, 3},
-    {"peer_hang.ini",    "hang",   -1,    BENCH_CONSISTENT, BENCH_FILE_INTEG,  EQ_CLOTH,       2, 3},
+    /* file                 name           steps  rule              integrator        kind            max level, --more */
+    {"fig6_cup.ini",         "cup",         -1,    BENCH_PAPER,      BENCH_EXPLICIT,   EQ_PAPER_MODEL, 3, 3},
+    {"fig7_poles.ini",       "poles",       -1,    BENCH_PAPER,      BENCH_EXPLICIT,   EQ_PAPER_MODEL, 3, 3},
+    {"cup_cloth.ini",        "cup_cloth",   -1,    BENCH_CONSISTENT, BENCH_FILE_INTEG, EQ_CLOTH,       2, 3},
+    {"poles_cloth.ini",      "poles_cloth", -1,    BENCH_CONSISTENT, BENCH_FILE_INTEG, EQ_CLOTH,       2, 3},
+    {"edge_drape_cloth.ini", "edge_drape",  -1,    BENCH_CONSISTENT, BENCH_FILE_INTEG, EQ_CLOTH,       2, 3},
+    {"rod_drape_cloth.ini",  "rod_drape",   -1,    BENCH_CONSISTENT, BENCH_FILE_INTEG, EQ_CLOTH,       2, 3},
+    {"curtain_cloth.ini",    "curtain",     -1,    BENCH_CONSISTENT, BENCH_FILE_INTEG, EQ_CLOTH,       2, 3},
 };
 #define EQ_NSCENES ((int)(sizeof eq_scenes / sizeof eq_scenes[0]))
 #define EQ_MAX_TOP 6
@@ -335,7 +341,7 @@ static void run_row(bench *b, const eq_result *q, const bench_rec *r, const char
     char lp[96], st[400], err[160];
     const bench_sim_out *o;
     if (!r || r->o.status != BENCH_OK) {
-        fprintf(b->md, "| %s | %s ||||||||||||||||\n", what, r ? bench_status_text(r, st, sizeof st) : "not run");
+        fprintf(b->md, "| %s | %s |||||||||||||||||\n", what, r ? bench_status_text(r, st, sizeof st) : "not run");
         return;
     }
     o = &r->o;
@@ -344,9 +350,9 @@ static void run_row(bench *b, const eq_result *q, const bench_rec *r, const char
     else if (e->frames <= 0) snprintf(err, sizeof err, "not compared | | | ");
     else snprintf(err, sizeof err, "%.3f %% | %.3f %% (%d) | %.3f %% | %.3f %%", 100 * e->rms_last, 100 * e->rms_worst, e->worst_step,
                   100 * e->haus_last, 100 * e->haus_worst);
-    fprintf(b->md, "| %s | %.3f | %d | %s | %s | %d | %.0f %% | %.0f %% | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f |\n", what, r->t, r->runs,
-            err, lp, o->active_max, 100 * o->refined_area, 100 * o->finest_area, o->collision, o->dynamics, o->backup, o->refinement,
-            o->coarsening, o->total);
+    fprintf(b->md, "| %s | %.3f | %d | %s | %s | %d | %.0f %% | %.0f %% | %.0f | %.3f | %.3f | %.3f | %.3f | %.3f | %.3f |\n", what, r->t,
+            r->runs, err, lp, o->active_max, 100 * o->refined_area, 100 * o->finest_area, bench_substeps_per_step(o), o->collision,
+            o->dynamics, o->backup, o->refinement, o->coarsening, o->total);
     bench_csv(b, "equal", q->sc->name, what, b->use_wall ? "wall_s" : "cpu_s", r->t);
     if (!is_ref && e->frames > 0) {
         bench_csv(b, "equal", q->sc->name, what, "rms_last", e->rms_last);
@@ -355,6 +361,10 @@ static void run_row(bench *b, const eq_result *q, const bench_rec *r, const char
         bench_csv(b, "equal", q->sc->name, what, "hausdorff_worst", e->haus_worst);
     }
     bench_csv(b, "equal", q->sc->name, what, "refined_area", o->refined_area);
+    bench_csv(b, "equal", q->sc->name, what, "finest_area", o->finest_area);
+    bench_csv(b, "equal", q->sc->name, what, "active_last", o->active_last);
+    bench_csv(b, "equal", q->sc->name, what, "active_max", o->active_max);
+    bench_csv(b, "equal", q->sc->name, what, "substeps_per_step", bench_substeps_per_step(o));
 }
 
 static void frame_list(const bench_rec *r, char *out, size_t cap)
@@ -374,8 +384,8 @@ static void scene_table(bench *b, const eq_result *q)
     frame_list(ref, frames, sizeof frames);
     fprintf(b->md, "\n**%s** (examples/%s, %s rule, %s; %d steps, frames at steps %s; longer side %.3g m; %s)\n\n"
                    "| run | %s s | runs | RMS last | RMS worst (step) | Hausdorff last | Hausdorff worst | points per level | "
-                   "peak points | refined area | at max level | collision | dynamics | backing up | refinement | coarsening | total |\n"
-                   "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+                   "peak points | refined area | at max level | sub-steps / step | collision | dynamics | backing up | refinement | "
+                   "coarsening | total |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
             sc->name, sc->file, bench_rule_name(sc->rule), sc->integ == BENCH_FILE_INTEG ? "the file's integrator" : bench_integ_name(sc->integ),
             ref->o.steps, frames, ref->o.side, sc->kind == EQ_CLOTH ? "cloth: in the headline" : "paper model: Table 1's scene",
             b->use_wall ? "wall" : "CPU");
@@ -440,56 +450,119 @@ static void definition(bench *b)
             "beside it. *RMS worst (step)*: the worst frame's RMS and its step. Columns *refined area* and *at max "
             "level*: the share of the sheet's area in leaf cells above level 0, and at the maximum level, after the last "
             "step; *points per level*: active masses by level (L0 / L1 / ...) after the last step, *peak points* the most "
-            "active at any step; the last six columns are Table 1's rows (the library's phase clocks, s).\n",
+            "active at any step; *sub-steps / step*: the library's sub-step count (one per sub-step of the finest level "
+            "present) over the run divided by the steps (under symplectic Euler and the consistent rule a level-l spring "
+            "fires every 2^(finest - l) of them); the last six columns are Table 1's rows (the library's phase clocks, "
+            "s).\n",
             b->use_wall ? "wall-clock" : "thread CPU");
+    fprintf(b->md, "\n**Scenes.** The paper's two scenes with its model (paper rule, explicit Euler; Table 1's) and, for the "
+                   "headline, five scenes with the recommended cloth as their files say (consistent rule, symplectic Euler, "
+                   "bending; the adaptive run coarsens as the library's default does, the uniform runs never): the paper's cup "
+                   "and poles (cup_cloth, poles_cloth), a tablecloth over a table edge, a shirting over a rod and a curtain "
+                   "drawn along its rail. %s\n",
+            b->tiny ? "The tiny run takes every scene to level 1 over 4 steps." :
+            b->more ? "Every scene runs to its file's maximum level, 3 (`--more`)." :
+            "The cloth scenes run to level 2 here (reference uniform L2, the adaptive run's maximum level 2), not their "
+            "files' 3: a uniform level-3 run took 19-62 s of CPU on four of them and 174 s on the curtain (81 x 113 points), "
+            "so the reference and its three perturbations would be 21 CPU minutes before any other run; `--more` runs them "
+            "to level 3.");
+}
+
+/* The targets: the geometric mean of the speed-ups over the cloth scenes, and each of them. */
+#define EQ_TARGET_MEAN 5.0
+#define EQ_TARGET_EACH 2.5
+
+/* "met (3.10x against 2.5x)" or "missed: 0.40x against 2.5x, 6.3x short"; a ratio bounded by
+   level 0 (no speed-up claimed) is "at most" and missed. */
+static const char *target_text(double v, int bounded, double target, char *out, size_t cap)
+{
+    if (!bounded && v >= target) snprintf(out, cap, "met (%.2fx against %.1fx)", v, target);
+    else snprintf(out, cap, "missed: %s%.2fx against %.1fx, %s%.1fx short", bounded ? "at most " : "", v, target,
+                  bounded ? "at least " : "", target / v);
+    return out;
+}
+
+/* Why a scene pays or not, in the numbers the tables hold: how much refines and how deep, the
+   points and sub-steps against the reference's. */
+static void why_note(bench *b, const eq_result *r, const char *verdict)
+{
+    const bench_sim_out *a = &r->ada->o, *u = &r->uni[r->top]->o;
+    bench_note(b, "- **Equal error, %s**: %s. The adaptive run (to level %d) ends with %.0f %% of the area refined (%.0f %% at "
+                  "level %d), %d active points (at most %d) against the reference's %d, and takes %.0f sub-steps a step against "
+                  "its %.0f; it costs %.3f s against uniform L0's %.3f s and the reference's %.3f s (RMS %.3f %% against L0's "
+                  "%.3f %%).",
+               r->sc->name, verdict, r->top, 100 * a->refined_area, 100 * a->finest_area, r->top, a->active_last, a->active_max,
+               u->active_last, bench_substeps_per_step(a), bench_substeps_per_step(u), r->ada->t, r->uni[0]->t, r->uni[r->top]->t,
+               100 * r->e_ada.rms_worst, 100 * r->e_uni[0].rms_worst);
 }
 
 static void headline(bench *b, const eq_result *q, int n)
 {
-    double logsum = 0;
-    int k, count = 0, bounded = 0, claimed = 0;
-    char s1[160];
-    fprintf(b->md, "\n| scene | kind | rule | adaptive RMS (worst frame) | floor RMS (min to max) | uniform time at that error (s) | "
-                   "adaptive time (s) | speed-up (RMS) | speed-up (Hausdorff) | refined area |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    double logsum = 0, mean;
+    int k, count = 0, bounded = 0, claimed = 0, each_met = 0;
+    char s1[160], s2[160], t1[160];
+    fprintf(b->md, "\n| scene | kind | rule | max level | adaptive RMS (worst frame) | floor RMS (min to max) | uniform time at that "
+                   "error (s) | adaptive time (s) | speed-up (RMS) | speed-up (Hausdorff) | refined area | target %.1fx |\n"
+                   "|---|---|---|---|---|---|---|---|---|---|---|---|\n", EQ_TARGET_EACH);
     for (k = 0; k < n; k++) {
         const eq_result *r = &q[k];
-        char s2[160];
-        if (!r->ok) { fprintf(b->md, "| %s | %s | %s | failed | | | | | | |\n", r->sc->name, r->sc->kind == EQ_CLOTH ? "cloth" : "paper model", bench_rule_name(r->sc->rule)); continue; }
-        fprintf(b->md, "| %s | %s | %s | %.3f %% | %.3g %% to %.3g %% | %.3f | %.3f | %s | %s | %.0f %% |\n", r->sc->name,
-                r->sc->kind == EQ_CLOTH ? "cloth" : "paper model", bench_rule_name(r->sc->rule), 100 * r->e_ada.rms_worst,
-                100 * r->floor_rms[0], 100 * r->floor_rms[1], r->s_rms.equal_time, r->ada->t, speedup_text(&r->s_rms, r, s1, sizeof s1),
-                speedup_text(&r->s_haus, r, s2, sizeof s2), 100 * r->ada->o.refined_area);
-        bench_summary(b, "- Equal error, %s: adaptive RMS %.3f %% of the side (worst frame; floor %.3g to %.3g %%), speed-up %s.",
-                      r->sc->name, 100 * r->e_ada.rms_worst, 100 * r->floor_rms[0], 100 * r->floor_rms[1], s1);
-        if (r->s_rms.worse_than_coarsest || r->s_rms.speedup < 1)
-            bench_note(b, "- **Equal error, %s**: %s. The adaptive run refines %.0f %% of the area (%.0f %% to the maximum level) "
-                          "and costs %.3f s against uniform L0's %.3f s and the reference's %.3f s.",
-                       r->sc->name, s1, 100 * r->ada->o.refined_area, 100 * r->ada->o.finest_area, r->ada->t, r->uni[0]->t,
-                       r->uni[r->top]->t);
-        if (r->sc->kind != EQ_CLOTH) continue;
-        count++;
-        logsum += log(r->s_rms.speedup);
-        bounded += r->s_rms.worse_than_coarsest;
-        claimed += !r->s_rms.worse_than_coarsest;
+        int cloth = r->sc->kind == EQ_CLOTH;
+        if (!r->ok) {
+            fprintf(b->md, "| %s | %s | %s | %d | failed | | | | | | | %s |\n", r->sc->name, cloth ? "cloth" : "paper model",
+                    bench_rule_name(r->sc->rule), r->top, cloth ? "missed: a run failed" : "");
+            if (cloth)
+                bench_note(b, "- **Equal error, %s**: a run failed or was not compared (see its table); it is left out of the "
+                              "mean.", r->sc->name);
+            continue;
+        }
+        speedup_text(&r->s_rms, r, s1, sizeof s1);
+        target_text(r->s_rms.speedup, r->s_rms.worse_than_coarsest, EQ_TARGET_EACH, t1, sizeof t1);
+        fprintf(b->md, "| %s | %s | %s | %d | %.3f %% | %.3g %% to %.3g %% | %.3f | %.3f | %s | %s | %.0f %% | %s |\n", r->sc->name,
+                cloth ? "cloth" : "paper model", bench_rule_name(r->sc->rule), r->top, 100 * r->e_ada.rms_worst,
+                100 * r->floor_rms[0], 100 * r->floor_rms[1], r->s_rms.equal_time, r->ada->t, s1,
+                speedup_text(&r->s_haus, r, s2, sizeof s2), 100 * r->ada->o.refined_area, cloth ? t1 : "(not a target)");
+        bench_summary(b, "- Equal error, %s (to level %d): adaptive RMS %.3f %% of the side (worst frame; floor %.3g to %.3g %%), "
+                         "speed-up %s%s%s.", r->sc->name, r->top, 100 * r->e_ada.rms_worst, 100 * r->floor_rms[0],
+                      100 * r->floor_rms[1], s1, cloth ? "; target each " : "", cloth ? t1 : "");
+        if (cloth) {
+            if (!r->s_rms.worse_than_coarsest && r->s_rms.speedup >= EQ_TARGET_EACH) each_met++;
+            else why_note(b, r, t1);
+            count++;
+            logsum += log(r->s_rms.speedup);
+            bounded += r->s_rms.worse_than_coarsest;
+            claimed += !r->s_rms.worse_than_coarsest;
+        } else if (r->s_rms.worse_than_coarsest || r->s_rms.speedup < 1)
+            why_note(b, r, s1);
     }
     if (count == 0) {
         fprintf(b->md, "\n**Headline**: no cloth scene finished.\n");
         bench_summary(b, "- Equal error headline: no cloth scene finished.");
+        bench_note(b, "- **Equal-error headline**: no cloth scene finished.");
         return;
     }
+    mean = exp(logsum / count);
+    target_text(mean, bounded > 0, EQ_TARGET_MEAN, t1, sizeof t1);
     fprintf(b->md, "\n**Headline: speed-up at equal error, geometric mean over the %d cloth scenes: %s%.2fx**", count,
-            bounded ? "at most " : "", exp(logsum / count));
+            bounded ? "at most " : "", mean);
     if (bounded)
         fprintf(b->md, " (%d of them less accurate than uniform level 0: their ratio to level 0's time enters as an upper bound, "
                        "so the mean is one too)", bounded);
     fprintf(b->md, ". Each: ");
     for (k = 0; k < n; k++)
         if (q[k].ok && q[k].sc->kind == EQ_CLOTH) fprintf(b->md, "%s %s; ", q[k].sc->name, speedup_text(&q[k].s_rms, &q[k], s1, sizeof s1));
-    fprintf(b->md, "the paper-model scenes (Table 1's) are not in the mean.\n");
+    fprintf(b->md, "the paper-model scenes (Table 1's) are not in the mean.\n\n**Targets**: the geometric mean at least %.1fx: "
+                   "%s. Each cloth scene at least %.1fx: %d of %d met (the last column).\n", EQ_TARGET_MEAN, t1, EQ_TARGET_EACH,
+            each_met, count);
     bench_summary(b, "- **Equal-error headline**: geometric mean speed-up over %d cloth scenes %s%.2fx (%d claimed, %d bounded by "
-                     "level 0).", count, bounded ? "at most " : "", exp(logsum / count), claimed, bounded);
-    bench_csv(b, "equal", "headline", "cloth", "geomean_speedup", exp(logsum / count));
-    printf("  equal-error headline: geometric mean over %d cloth scenes %s%.2fx\n", count, bounded ? "at most " : "", exp(logsum / count));
+                     "level 0); target %.1fx %s; %d of %d scenes at least %.1fx.", count, bounded ? "at most " : "", mean, claimed,
+                  bounded, EQ_TARGET_MEAN, t1, each_met, count, EQ_TARGET_EACH);
+    if (bounded || mean < EQ_TARGET_MEAN)
+        bench_note(b, "- **Equal-error headline**: geometric mean over the %d cloth scenes %s (the scenes' lines above say why).",
+                   count, t1);
+    bench_csv(b, "equal", "headline", "cloth", "geomean_speedup", mean);
+    bench_csv(b, "equal", "headline", "cloth", "scenes_at_target", each_met);
+    printf("  equal-error headline: geometric mean over %d cloth scenes %s%.2fx (target %.1fx), %d of %d at %.1fx\n", count,
+           bounded ? "at most " : "", mean, EQ_TARGET_MEAN, each_met, count, EQ_TARGET_EACH);
 }
 
 /* The tiny run's check of the whole pipeline against a known answer: in 4 steps the cup's

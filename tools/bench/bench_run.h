@@ -60,9 +60,9 @@ typedef struct bench {
     int nrecs, caprecs;
     int failed_runs, plots_missing; /* --tiny exits 1 on either: make test catches a broken section */
     int check_failures;        /* self-checks with known answers that failed (--tiny exits 1 too) */
-    char notes[8192];          /* "where the targets are missed", collected from the sections */
+    char notes[16384];          /* "where the targets are missed", collected from the sections */
     size_t notes_len;
-    char summary[4096];        /* the headline numbers, for the report's summary and stdout */
+    char summary[8192];        /* the headline numbers, for the report's summary and stdout */
     size_t summary_len;
 } bench;
 
@@ -88,6 +88,10 @@ bench_rec *bench_run(bench *b, const bench_cfg *c, const bench_sim_in *measures,
 
 /* A CSV line of results.csv. */
 void bench_csv(bench *b, const char *section, const char *variant, const char *cs, const char *metric, double value);
+
+/* Sub-steps a step of a run: the library counts one per sub-step of the finest level present
+   (under symplectic Euler and the consistent rule a level-l spring fires every 2^(finest - l)). */
+double bench_substeps_per_step(const bench_sim_out *o);
 
 /* A status cell for the report: "" when ok, else why. */
 const char *bench_status_text(const bench_rec *r, char *buf, size_t cap);

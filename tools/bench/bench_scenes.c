@@ -9,6 +9,7 @@
 
 typedef struct scene_def {
     const char *file, *name;
+    const char *cloth_file, *cloth_name; /* the same scene with the recommended cloth */
     double paper[2][5]; /* uniform, adaptive: collision, dynamics, backing up, refinement, total (s) */
     int paper_steps;
 } scene_def;
@@ -16,8 +17,8 @@ typedef struct scene_def {
 /* Table 1 of the paper (seconds; its 73 x 73 poles total is printed as 4598 although the rows
    sum to 4249.8). */
 static const scene_def scenes[2] = {
-    {"fig6_cup.ini", "cup", {{64319, 474, 0.0, 0.0, 64793}, {3929.2, 16.3, 0.78, 0.71, 3947.0}}, 100},
-    {"fig7_poles.ini", "poles", {{3580, 669.8, 0.0, 0.0, 4598}, {687.0, 76.3, 0.29, 1.2, 764.79}}, 170},
+    {"fig6_cup.ini", "cup", "cup_cloth.ini", "cup_cloth", {{64319, 474, 0.0, 0.0, 64793}, {3929.2, 16.3, 0.78, 0.71, 3947.0}}, 100},
+    {"fig7_poles.ini", "poles", "poles_cloth.ini", "poles_cloth", {{3580, 669.8, 0.0, 0.0, 4598}, {687.0, 76.3, 0.29, 1.2, 764.79}}, 170},
 };
 
 #define MAX_SCENE_RECS 64
@@ -73,10 +74,36 @@ static void free_traj(bench_traj *t)
 
 /* --- Table 1 ---------------------------------------------------------------------------- */
 
-/* Table 1's rows of one scene: uniform, adaptive and (issue 9) adaptive with coarsening, c. */
+/* Table 1's time rows: the paper's four and its total, and the coarsening the paper has not. */
+static const char *const t1_rows[6] = {"Collision detection", "Dynamic simulation", "Backing up", "Refinement", "Coarsening", "Total"};
+
+static double t1_time(const bench_sim_out *o, int row)
+{
+    switch (row) {
+    case 0: return o->collision;
+    case 1: return o->dynamics;
+    case 2: return o->backup;
+    case 3: return o->refinement;
+    case 4: return o->coarsening;
+    default: return o->total;
+    }
+}
+
+/* The paper's figure for a row (-1: the paper has no coarsening row) and its ratio, as cells. */
+static void t1_paper_cells(const scene_def *sd, int row, char pu[32], char pa[32], char pratio[32])
+{
+    int pk = row < 4 ? row : row == 5 ? 4 : -1;
+    strcpy(pu, "-"); strcpy(pa, "-"); strcpy(pratio, "-");
+    if (pk < 0) return;
+    snprintf(pu, 32, "%g", sd->paper[0][pk]);
+    snprintf(pa, 32, "%g", sd->paper[1][pk]);
+    if (sd->paper[1][pk] > 0) snprintf(pratio, 32, "%.1f", sd->paper[0][pk] / sd->paper[1][pk]);
+}
+
+/* Table 1's rows of one scene: uniform, adaptive and adaptive with coarsening, c. */
 static void table1_rows(bench *b, const scene_def *sd, const bench_rec *u, const bench_rec *a, const bench_rec *c)
 {
-    static const char *rows[6] = {"Collision detection", "Dynamic simulation", "Backing up", "Refinement", "Coarsening", "Total"};
+    const char *const *rows = t1_rows;
     int k;
     fprintf(b->md, "\n**%s** (%d steps; uniform %d x %d, %d active at the end; adaptive from %d x %d: %d active at the end, "
                    "at most %d; with coarsening: %d at the end, at most %d)\n\n"
@@ -85,23 +112,15 @@ static void table1_rows(bench *b, const scene_def *sd, const bench_rec *u, const
             sd->name, u->o.steps, (u->o.nx - 1) * 8 + 1, (u->o.ny - 1) * 8 + 1, u->o.active_last, a->o.nx, a->o.ny,
             a->o.active_last, a->o.active_max, c->o.active_last, c->o.active_max);
     for (k = 0; k < 6; k++) {
-        const bench_sim_out *o[3];
         double t[3];
-        int m, pk = k < 4 ? k : k == 5 ? 4 : -1; /* the paper has no coarsening row */
-        char ratio[2][32], pu[32] = "-", pa[32] = "-", pratio[32] = "-";
-        o[0] = &u->o; o[1] = &a->o; o[2] = &c->o;
-        for (m = 0; m < 3; m++)
-            t[m] = k == 0 ? o[m]->collision : k == 1 ? o[m]->dynamics : k == 2 ? o[m]->backup : k == 3 ? o[m]->refinement
-                 : k == 4 ? o[m]->coarsening : o[m]->total;
+        int m;
+        char ratio[2][32], pu[32], pa[32], pratio[32];
+        t[0] = t1_time(&u->o, k); t[1] = t1_time(&a->o, k); t[2] = t1_time(&c->o, k);
         for (m = 0; m < 2; m++) {
             strcpy(ratio[m], "-");
             if (t[0] > 0 && t[m + 1] > 0) snprintf(ratio[m], sizeof ratio[m], "%.2f", t[0] / t[m + 1]);
         }
-        if (pk >= 0) {
-            snprintf(pu, sizeof pu, "%g", sd->paper[0][pk]);
-            snprintf(pa, sizeof pa, "%g", sd->paper[1][pk]);
-            if (sd->paper[1][pk] > 0) snprintf(pratio, sizeof pratio, "%.1f", sd->paper[0][pk] / sd->paper[1][pk]);
-        }
+        t1_paper_cells(sd, k, pu, pa, pratio);
         fprintf(b->md, "| %s | %.3f | %.3f | %s | %.3f | %s | %s | %s | %s |\n", rows[k], t[0], t[1], ratio[0], t[2], ratio[1], pu, pa,
                 pratio);
         bench_csv(b, "table1", sd->name, rows[k], "uniform_s", t[0]);
@@ -150,6 +169,75 @@ static void table1_rows(bench *b, const scene_def *sd, const bench_rec *u, const
            "with coarsening %.2f s, %lld removals, %lld thrash cycles\n", sd->name, u->o.total, a->o.total,
            a->o.total > 0 ? u->o.total / a->o.total : 0, sd->paper[0][4] / sd->paper[1][4], 100 * a->o.err[0].rms_worst,
            c->o.total, c->o.coarsenings, c->o.thrash_cycles);
+}
+
+/* Table 1's configurations for the recommended cloth: the scene's cloth file as it says
+   (consistent rule, symplectic Euler, bending, coarsening in contact), uniform at level 3
+   (never coarsened) or adaptive from level 0 to 3 at the file's S and dS. They are the
+   equal-error section's configurations with --more, so the run cache shares them. */
+static bench_cfg cloth_cfg(const scene_def *sd, int level, int steps)
+{
+    bench_cfg c;
+    memset(&c, 0, sizeof c);
+    c.scene = sd->cloth_file; c.rule = BENCH_CONSISTENT; c.integ = BENCH_FILE_INTEG;
+    c.level = level; c.max_level = 3; c.steps = steps;
+    return c;
+}
+
+/* Table 1's rows for the recommended cloth, u uniform and a adaptive, beside the paper's figures
+   (for the paper's model: compare the ratios). */
+static void table1_cloth_rows(bench *b, const scene_def *sd, const bench_rec *u, const bench_rec *a)
+{
+    bench_surf_err e;
+    char st[400], cell[2][64];
+    int k;
+    fprintf(b->md, "\n**%s, recommended cloth** (examples/%s: consistent rule, symplectic Euler, bending, coarsening in "
+                   "contact; %d steps; uniform %d x %d against adaptive from %d x %d to level 3)\n\n",
+            sd->name, sd->cloth_file, u->o.steps, (u->o.nx - 1) * 8 + 1, (u->o.ny - 1) * 8 + 1, a->o.nx, a->o.ny);
+    if (u->o.status != BENCH_OK || a->o.status != BENCH_OK) {
+        fprintf(b->md, "A run did not finish: uniform %s; adaptive %s.\n", u->o.status == BENCH_OK ? "ok" : bench_status_text(u, st, sizeof st),
+                a->o.status == BENCH_OK ? "ok" : bench_status_text(a, cell[0], sizeof cell[0]));
+        bench_note(b, "- **Table 1, %s with the recommended cloth**: a run did not finish (see the table).", sd->name);
+        return;
+    }
+    fprintf(b->md, "| row | uniform (s) | adaptive (s) | ratio | paper uniform (s) | paper adaptive (s) | paper ratio |\n"
+                   "|---|---|---|---|---|---|---|\n");
+    for (k = 0; k < 6; k++) {
+        double tu = t1_time(&u->o, k), ta = t1_time(&a->o, k);
+        char ratio[32] = "-", pu[32], pa[32], pratio[32];
+        if (tu > 0 && ta > 0) snprintf(ratio, sizeof ratio, "%.2f", tu / ta);
+        t1_paper_cells(sd, k, pu, pa, pratio);
+        fprintf(b->md, "| %s | %.3f | %.3f | %s | %s | %s | %s |\n", t1_rows[k], tu, ta, ratio, pu, pa, pratio);
+        bench_csv(b, "table1", sd->cloth_name, t1_rows[k], "uniform_s", tu);
+        bench_csv(b, "table1", sd->cloth_name, t1_rows[k], "adaptive_s", ta);
+    }
+    fprintf(b->md, "| Active points at the end (at most) | %d | %d (%d) | %.2f | %d | - | - |\n", u->o.active_last, a->o.active_last,
+            a->o.active_max, a->o.active_last > 0 ? (double)u->o.active_last / a->o.active_last : 0, u->o.active_last);
+    fprintf(b->md, "| Points per level at the end (L0 / L1 / L2 / L3) | %d / %d / %d / %d | %d / %d / %d / %d | | | | |\n",
+            u->o.level_points[0], u->o.level_points[1], u->o.level_points[2], u->o.level_points[3], a->o.level_points[0],
+            a->o.level_points[1], a->o.level_points[2], a->o.level_points[3]);
+    fprintf(b->md, "| Sub-steps per step (of the finest level present) | %.0f | %.0f | | | | |\n", bench_substeps_per_step(&u->o),
+            bench_substeps_per_step(&a->o));
+    bench_csv(b, "table1", sd->cloth_name, "adaptive", "active_last", a->o.active_last);
+    bench_csv(b, "table1", sd->cloth_name, "adaptive", "active_max", a->o.active_max);
+    bench_csv(b, "table1", sd->cloth_name, "ratio", "total", a->o.total > 0 ? u->o.total / a->o.total : 0);
+    if (bench_frames_distance(&u->frames, &a->frames, u->o.side, &e) == 0) {
+        snprintf(cell[0], sizeof cell[0], "%.3f %% (last %.3f %%)", 100 * e.rms_worst, 100 * e.rms_last);
+        snprintf(cell[1], sizeof cell[1], "%.3f %% (last %.3f %%)", 100 * e.haus_worst, 100 * e.haus_last);
+        bench_csv(b, "table1", sd->cloth_name, "adaptive", "surface_rms_worst", e.rms_worst);
+        bench_csv(b, "table1", sd->cloth_name, "adaptive", "surface_hausdorff_worst", e.haus_worst);
+    } else {
+        strcpy(cell[0], "not compared");
+        strcpy(cell[1], "not compared");
+    }
+    fprintf(b->md, "| Surface error, RMS (worst frame) | reference | %s | | - | - | |\n"
+                   "| Surface error, Hausdorff (worst frame) | reference | %s | | - | - | |\n", cell[0], cell[1]);
+    fprintf(b->md, "\nThe paper's figures are for its own model (the rows above this table); the cloth is another sheet (mass "
+                   "per area and stiffness kept at every level, bending, so the stable sub-step shrinks 2x a level), so only "
+                   "the ratios compare. Coarsening is on in the adaptive run (the library's default), off in the uniform one.\n");
+    printf("  Table 1 %s, recommended cloth: uniform %.2f s, adaptive %.2f s: %.2fx (paper %.1fx); %d of %d points\n", sd->name,
+           u->o.total, a->o.total, a->o.total > 0 ? u->o.total / a->o.total : 0, sd->paper[0][4] / sd->paper[1][4],
+           a->o.active_last, u->o.active_last);
 }
 
 /* --- the sweep ------------------------------------------------------------------------- */
@@ -399,6 +487,7 @@ static void headline(bench *b, const scene_def *sd, rec_list lists[2])
 typedef struct scene_runs {
     rec_list lists[2];
     bench_rec *t1u, *t1a, *t1c, *fine[2];
+    bench_rec *cloth_u, *cloth_a;  /* Table 1's runs of the recommended cloth */
     int fine_steps;
 } scene_runs;
 
@@ -493,6 +582,12 @@ static void one_scene(bench *b, const scene_def *sd, int full_sweep, scene_runs 
         ca.extra[0] = "adaptivity.coarsen=true";
         sr->t1c = bench_run(b, &ca, NULL, &t1ref, NULL, NULL);
     }
+    bench_progress(b, "scene %s: Table 1 with the recommended cloth (%s)", sd->name, sd->cloth_file);
+    {
+        bench_cfg cu = cloth_cfg(sd, 3, t1_steps), ca = cloth_cfg(sd, -1, t1_steps);
+        sr->cloth_u = bench_run(b, &cu, NULL, NULL, NULL, NULL);
+        sr->cloth_a = bench_run(b, &ca, NULL, NULL, NULL, NULL);
+    }
     if (full_sweep)
         for (rule = 0; rule < 2; rule++) {
             if (rule == BENCH_CONSISTENT && !b->tiny && !b->more) {
@@ -516,8 +611,14 @@ void bench_scenes(bench *b, int full_sweep)
                    "as the files say (paper rule, explicit Euler, S = 25, dS = 15, up to level 3), against the same file with "
                    "`adaptivity.adaptive=false adaptivity.start_level=3` (uniform 73 x 73 from the start). Seconds are the "
                    "library's own phase clocks (ash_stats.sum), one run each%s. The paper's figures (1990s hardware) are beside "
-                   "ours; compare the ratios.\n", b->tiny ? "; **tiny run: 2 steps only**" : "");
-    for (s = 0; s < 2; s++) table1_rows(b, &scenes[s], sr[s].t1u, sr[s].t1a, sr[s].t1c);
+                   "ours; compare the ratios. Each scene's paper-model table is followed by the same scene with the "
+                   "recommended cloth (examples/cup_cloth.ini, examples/poles_cloth.ini: the same sheet, bodies, steps and "
+                   "split test, the library's default cloth), uniform 73 x 73 against adaptive to level 3.\n",
+            b->tiny ? "; **tiny run: 2 steps only**" : "");
+    for (s = 0; s < 2; s++) {
+        table1_rows(b, &scenes[s], sr[s].t1u, sr[s].t1a, sr[s].t1c);
+        table1_cloth_rows(b, &scenes[s], sr[s].cloth_u, sr[s].cloth_a);
+    }
     fprintf(b->md, "\nTarget: ratios at least the paper's (16x cup, 6x poles). ");
     for (s = 0; s < 2; s++) {
         double ours = sr[s].t1a->o.total > 0 ? sr[s].t1u->o.total / sr[s].t1a->o.total : 0;
@@ -542,6 +643,24 @@ void bench_scenes(bench *b, int full_sweep)
                        u->o.total > 0 ? 100 * u->o.collision / u->o.total : 0, 100 * scenes[s].paper[0][0] / scenes[s].paper[0][4],
                        scenes[s].paper[0][0], scenes[s].paper_steps);
         }
+    }
+    for (s = 0; s < 2; s++) {
+        const bench_rec *u = sr[s].cloth_u, *a = sr[s].cloth_a;
+        double ours = u->o.status == BENCH_OK && a->o.status == BENCH_OK && a->o.total > 0 ? u->o.total / a->o.total : 0;
+        double paper = scenes[s].paper[0][4] / scenes[s].paper[1][4];
+        fprintf(b->md, "%s, recommended cloth: %.2fx against %.1fx, %s", scenes[s].name, ours, paper, ours >= paper ? "met. " : "missed");
+        if (ours < paper) fprintf(b->md, " (%.1fx short). ", ours > 0 ? paper / ours : 0);
+        bench_summary(b, "- Table 1, %s with the recommended cloth: uniform 73 x 73 / adaptive = %.2fx (paper %.1fx); %d of %d "
+                         "points active at the end.", scenes[s].name, ours, paper, a->o.active_last, u->o.active_last);
+        if (ours < paper && ours > 0)
+            bench_note(b, "- **Table 1, %s with the recommended cloth**: uniform / adaptive %.2fx against the paper's %.1fx (%.1fx "
+                          "short). The adaptive run ends with %d of the uniform grid's %d points (%.0f %%, at most %d; %d at "
+                          "level 3) and takes %.0f sub-steps a step against the uniform grid's %.0f; dynamics %.3f s against "
+                          "%.3f s, collision %.3f s against %.3f s.",
+                       scenes[s].name, ours, paper, paper / ours, a->o.active_last, u->o.active_last,
+                       u->o.active_last > 0 ? 100.0 * a->o.active_last / u->o.active_last : 0, a->o.active_max,
+                       a->o.level_points[3], bench_substeps_per_step(&a->o), bench_substeps_per_step(&u->o), a->o.dynamics,
+                       u->o.dynamics, a->o.collision, u->o.collision);
     }
     fprintf(b->md, "Why: see *Where the targets are missed* at the end.\n\n");
     if (!full_sweep) return;
