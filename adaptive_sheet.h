@@ -764,6 +764,18 @@ ASHDEF ash_result ash_add_body(ash_sheet *sheet, const ash_body_desc *desc, int 
 /* Number of bodies. */
 ASHDEF int ash_body_count(const ash_sheet *sheet);
 
+/* Sets body id's pose and velocities from the host (an engine's character, a tool's gizmo):
+   from the next step on it moves from this pose at these velocities (m/s, rad/s in the world
+   frame), which the sheet's contacts and friction see, until the next call. For a static body
+   this makes it host-driven; a dynamic body is teleported and keeps integrating; a body with a
+   path keeps its path (RANGE). quat is a unit quaternion (w, x, y, z) or all zero (identity);
+   vel and angvel may be NULL (zero). Errors: NULL, RANGE, NOT_FINITE (naming the argument). */
+ASHDEF ash_result ash_set_body_pose(ash_sheet *sheet, int id, const double pos[3], const double quat[4],
+                                    const double vel[3], const double angvel[3]);
+
+/* Removes body id; bodies after it move down one id. Errors: NULL, RANGE. */
+ASHDEF ash_result ash_remove_body(ash_sheet *sheet, int id);
+
 /* Current pose and velocities of body id (any argument but sheet may be NULL). */
 ASHDEF ash_result ash_get_body(const ash_sheet *sheet, int id, double pos[3], double quat[4],
                                double vel[3], double angvel[3]);
@@ -3265,6 +3277,7 @@ struct ash__body {
     ash__bstate a, b, snap;      /* sub-step start, end, and call snapshot */
     double R[9], box[6];         /* rotation and bounds at b */
     int dynamic, use_gravity;
+    int hosted;                  /* ash_set_body_pose drives it: it moves at its set velocities */
     double mass, inertia[3];
     ash_body_path_fn path;
     void *path_user;
@@ -3796,10 +3809,10 @@ static void ash__body_advance(ash_sheet *s, ash__body *b, double t, double dtf)
         ash__quat_normalize(b->b.q);
         for (k = 0; k < 3; k++) b->b.vel[k] = (b->b.pos[k] - b->a.pos[k]) / dtf;
         ash__quat_omega(b->a.q, b->b.q, dtf, b->b.w);
-    } else if (b->dynamic) {
+    } else if (b->dynamic || b->hosted) {
         double q[4], w[3];
         b->b = b->a;
-        if (b->use_gravity)
+        if (b->dynamic && b->use_gravity)
             for (k = 0; k < 3; k++) b->b.vel[k] += s->desc.gravity[k] * dtf;
         for (k = 0; k < 3; k++) b->b.pos[k] += b->b.vel[k] * dtf;
         w[0] = b->b.w[0]; w[1] = b->b.w[1]; w[2] = b->b.w[2];
@@ -4581,6 +4594,59 @@ ASHDEF ash_result ash_add_body(ash_sheet *s, const ash_body_desc *d, int *id)
 }
 
 ASHDEF int ash_body_count(const ash_sheet *s) { return s ? s->nbodies : 0; }
+
+/* "ash_set_body_pose: name[k] must be finite (got nan)" for the first bad component, or OK. */
+static ash_result ash__check_finite_arg(ash_sheet *s, const char *call, const char *name, const double *v, int n)
+{
+    int k;
+    for (k = 0; v && k < n; k++)
+        if (!ash__finite(v[k])) return ash__fail(s, ASH_ERR_NOT_FINITE, "%s: %s[%d] must be finite (got %g)", call, name, k, v[k]);
+    return ASH_OK;
+}
+
+ASHDEF ash_result ash_set_body_pose(ash_sheet *s, int id, const double pos[3], const double quat[4], const double vel[3],
+                                    const double angvel[3])
+{
+    static const double zero[3] = {0, 0, 0}, identity[4] = {1, 0, 0, 0};
+    const char *call = "ash_set_body_pose";
+    ash__body *b;
+    double q[4], qn;
+    ash_result r;
+    int k;
+    if (!s) return ASH_ERR_NULL;
+    ash__clear_error(s);
+    if (!pos || !quat) return ash__fail(s, ASH_ERR_NULL, "%s: %s is NULL", call, pos ? "quat" : "pos");
+    if (id < 0 || id >= s->nbodies) return ash__fail(s, ASH_ERR_RANGE, "%s: id %d is not a body (0..%d)", call, id, s->nbodies - 1);
+    b = &s->bodies[id];
+    if (b->path) return ash__fail(s, ASH_ERR_RANGE, "%s: body %d follows its path (desc.path); the host cannot also set it", call, id);
+    if ((r = ash__check_finite_arg(s, call, "pos", pos, 3)) != ASH_OK || (r = ash__check_finite_arg(s, call, "quat", quat, 4)) != ASH_OK ||
+        (r = ash__check_finite_arg(s, call, "vel", vel, 3)) != ASH_OK || (r = ash__check_finite_arg(s, call, "angvel", angvel, 3)) != ASH_OK)
+        return r;
+    qn = quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3];
+    if (qn != 0 && fabs(qn - 1) > 1e-6)
+        return ash__fail(s, ASH_ERR_RANGE, "%s: quat must be a unit quaternion or all zero (got |q|^2 = %g)", call, qn);
+    for (k = 0; k < 4; k++) q[k] = qn == 0 ? identity[k] : quat[k];
+    ash__quat_normalize(q);
+    if (!vel) vel = zero;
+    if (!angvel) angvel = zero;
+    for (k = 0; k < 3; k++) { b->a.pos[k] = pos[k]; b->a.vel[k] = vel[k]; b->a.w[k] = angvel[k]; }
+    for (k = 0; k < 4; k++) b->a.q[k] = q[k];
+    b->b = b->snap = b->a;
+    b->hosted = !b->dynamic;
+    ash__body_pose(b, &b->a);
+    return ASH_OK;
+}
+
+ASHDEF ash_result ash_remove_body(ash_sheet *s, int id)
+{
+    if (!s) return ASH_ERR_NULL;
+    ash__clear_error(s);
+    if (id < 0 || id >= s->nbodies) return ash__fail(s, ASH_ERR_RANGE, "ash_remove_body: id %d is not a body (0..%d)", id, s->nbodies - 1);
+    ash__body_free(&s->al, &s->bodies[id]);
+    memmove(s->bodies + id, s->bodies + id + 1, sizeof(ash__body) * (size_t)(s->nbodies - id - 1));
+    s->nbodies--;
+    return ASH_OK;
+}
 
 ASHDEF ash_result ash_get_body(const ash_sheet *s, int id, double pos[3], double quat[4], double vel[3], double angvel[3])
 {

@@ -2,6 +2,7 @@
    momentum exchange, two-way coupling and Coulomb friction. */
 #include "adaptive_sheet.h"
 #include "test.h"
+#include <math.h>
 #include <string.h>
 
 static int add_box(ash_sheet *s, double cx, double cy, double cz, double hx, double hy, double hz, double mus, double muk)
@@ -397,6 +398,81 @@ static void feature_refinement_near_a_pole(void)
     }
 }
 
+/* A body the host moves: ash_set_body_pose makes a static box host-driven, it moves at the
+   velocity it was given (its pose after a step is the set pose plus velocity times the step),
+   and a sheet resting on it with sticking friction is carried along with it. Bad arguments are
+   refused naming them, the state unchanged; a body with a path is not the host's. */
+static void host_moves_a_body_and_carries_the_sheet(void)
+{
+    ash_desc d = ash_desc_default();
+    ash_sheet *s;
+    ash_view v;
+    double p0[3] = {0, 0, 0}, q0[4] = {1, 0, 0, 0}, vel[3] = {0.3, 0, 0}, pos[3], cx0 = 0, cx1 = 0, bad[4];
+    uint64_t h;
+    int id, k, a, steps = 30;
+    d.origin[0] = d.origin[1] = -0.3;
+    d.origin[2] = 0.0551; /* on the box's top at z = 0.05, a thickness above it */
+    d.size_x = d.size_y = 0.6;
+    d.coarsen = 0;
+    ENSURE_OK(ash_create(&d, &s));
+    id = add_box(s, 0, 0, 0, 0.5, 0.5, 0.05, 1.5, 1.2);
+    ENSURE(id == 0);
+    for (k = 0; k < 20; k++) ENSURE_OK(ash_step(s)); /* settle */
+    h = ash_state_hash(s);
+    for (k = 0; k < 4; k++) {
+        memcpy(bad, q0, sizeof bad);
+        bad[k] = nan("");
+        ENSURE(ash_set_body_pose(s, id, p0, bad, vel, NULL) == ASH_ERR_NOT_FINITE);
+        ENSURE(strstr(ash_last_error(s), "quat[") != NULL && ash_state_hash(s) == h);
+    }
+    ENSURE(ash_set_body_pose(s, 1, p0, q0, vel, NULL) == ASH_ERR_RANGE && ash_state_hash(s) == h);
+    bad[0] = 2; bad[1] = bad[2] = bad[3] = 0;
+    ENSURE(ash_set_body_pose(s, id, p0, bad, vel, NULL) == ASH_ERR_RANGE && ash_state_hash(s) == h);
+    v = ash_get_view(s);
+    for (k = 0; k < v.count; k++) cx0 += v.x[v.index[k]] / v.count;
+    ENSURE_OK(ash_set_body_pose(s, id, p0, q0, vel, NULL));
+    for (k = 0; k < steps; k++) ENSURE_OK(ash_step(s));
+    ENSURE_OK(ash_get_body(s, id, pos, NULL, NULL, NULL));
+    for (a = 0; a < 3; a++) ENSURE_NEAR(pos[a], p0[a] + vel[a] * steps * d.time_step, 1e-12);
+    v = ash_get_view(s);
+    for (k = 0; k < v.count; k++) cx1 += v.x[v.index[k]] / v.count;
+    test_note("box moved %.4f m in %d steps; the sheet's mean x moved %.4f m", pos[0] - p0[0], steps, cx1 - cx0);
+    ENSURE(fabs((cx1 - cx0) - (pos[0] - p0[0])) < 0.1 * (pos[0] - p0[0]));
+    ash_destroy(s);
+}
+
+/* Removing a body: the ones after it move down one id, and a sheet resting on the removed
+   one falls freely. */
+static void removing_a_body_drops_the_sheet(void)
+{
+    ash_desc d = ash_desc_default();
+    ash_sheet *s;
+    double pos[3], z0 = 0, z1 = 0;
+    ash_view v;
+    int k;
+    d.origin[0] = d.origin[1] = -0.3;
+    d.origin[2] = 0.0551;
+    d.size_x = d.size_y = 0.6;
+    d.coarsen = 0;
+    ENSURE_OK(ash_create(&d, &s));
+    ENSURE(add_box(s, 0, 0, 0, 0.5, 0.5, 0.05, 0.5, 0.4) == 0);
+    ENSURE(add_box(s, 3, 0, 0, 0.1, 0.1, 0.1, 0.5, 0.4) == 1);
+    for (k = 0; k < 10; k++) ENSURE_OK(ash_step(s));
+    ENSURE(ash_remove_body(s, 2) == ASH_ERR_RANGE && ash_body_count(s) == 2);
+    ENSURE_OK(ash_remove_body(s, 0));
+    ENSURE(ash_body_count(s) == 1);
+    ENSURE_OK(ash_get_body(s, 0, pos, NULL, NULL, NULL));
+    ENSURE(pos[0] == 3);
+    v = ash_get_view(s);
+    for (k = 0; k < v.count; k++) z0 += v.z[v.index[k]] / v.count;
+    for (k = 0; k < 12; k++) ENSURE_OK(ash_step(s));
+    v = ash_get_view(s);
+    for (k = 0; k < v.count; k++) z1 += v.z[v.index[k]] / v.count;
+    test_note("after the removal the sheet fell %.4f m in 0.2 s (free fall: %.4f m)", z0 - z1, 0.5 * 9.81 * 0.2 * 0.2);
+    ENSURE(z0 - z1 > 0.8 * 0.5 * 9.81 * 0.2 * 0.2 && z0 - z1 < 1.05 * 0.5 * 9.81 * 0.2 * 0.2);
+    ash_destroy(s);
+}
+
 TEST_SUITE(collide)
 {
     TEST_SLOW(sheet_rests_on_a_box);
@@ -409,4 +485,6 @@ TEST_SUITE(collide)
     TEST(no_bodies_no_collision_work);
     TEST(kinematic_body_pushes_the_sheet);
     TEST(feature_refinement_near_a_pole);
+    TEST(host_moves_a_body_and_carries_the_sheet);
+    TEST(removing_a_body_drops_the_sheet);
 }
