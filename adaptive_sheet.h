@@ -2001,7 +2001,7 @@ static int ash__stable_at(const ash_desc *d, double dt0)
     int l;
     if (!it->stable) return 1;
     for (l = 0; l <= d->max_level; l++) {
-        double dt = dt0 * ldexp(1.0, -l), ksum, m, w2, wb2, tau;
+        double dt = dt0 * ldexp(1.0, -l), ksum, m, w2, wb2, tau, border = 1.0;
         if (d->rule == ASH_RULE_PAPER) {
             ksum = 8.0 * d->stiffness * ldexp(1.0, l);
             m = m_paper;
@@ -2020,17 +2020,20 @@ static int ash__stable_at(const ash_desc *d, double dt0)
                stepping pays at level borders: an undamped free sheet with a patch refined by
                two or three levels gains energy steadily at up to 1.5 and 2 times the uniform
                sheet's smallest stable count (the resonance of asynchronous integrators), so the
-               sub-step shrinks by 1 + (levels a sheet can span) / 3 (tests/test_bending.c's
-               crumpled sheet and tests/test_multirate.c check it over 10,000 sub-steps). */
-            double border = 1.0 + (d->max_level - (d->coarsen ? 0 : d->start_level)) / 3.0;
+               sub-step's undamped bound 2 / w shrinks by 1 + (levels a sheet can span) / 3
+               (tests/test_bending.c's crumpled sheet and tests/test_multirate.c check it over
+               10,000 sub-steps). Where the dashpots set the bound (w tau >> 1) the sub-step is
+               already far below 2 / w, so the margin does not apply there. */
+            border = it->pending ? 1.0 : 1.0 + (d->max_level - (d->coarsen ? 0 : d->start_level)) / 3.0;
             m = m_cell * ldexp(1.0, -2 * l);
-            w2 = (it->pending ? 64.0 : ASH__LATTICE_W2 * border * border) * d->stiffness / m;
+            w2 = (it->pending ? 64.0 : ASH__LATTICE_W2) * d->stiffness / m;
         }
         wb2 = ash__bend_stiffness_bound(d, l) / (d->rule == ASH_RULE_PAPER ? m : 0.25 * m);
         w2 += wb2;
         tau = d->damping / d->stiffness * (d->rule == ASH_RULE_PAPER ? 1.0 : ldexp(1.0, -l));
         if (!(d->drag * dt < 1.0)) return 0; /* drag alone: |1 - drag dt| < 1, with margin */
         if (!it->stable(w2, dt, tau)) return 0;
+        if (border > 1.0 && !it->stable(w2 * border * border, dt, 0.0)) return 0; /* the multirate margin, undamped */
         /* a bending mode out of the plane has no dashpot (the springs' act along them), only
            drag: damping rate drag, so tau = drag / w^2 (forward Euler needs drag > 0) */
         if (wb2 > 0 && !it->stable(wb2, dt, d->drag / wb2)) return 0;
