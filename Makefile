@@ -73,7 +73,7 @@ $(BUILD)/accum_nosimd: tests/accum_check.c adaptive_sheet.h | $(BUILD)
 $(BUILD)/embed_example: examples/embed.c adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) $< -o $@ $(LDLIBS)
 
-check-build: $(BUILD)/cpp_check $(BUILD)/cpp_implicit_check $(BUILD)/run_implicit_cg $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/accum_nosimd $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/fuzz_scene_replay $(BUILD)/fuzz_obj_replay $(DET_BINS) $(BUILD)/bench $(BUILD)/real_float $(BUILD)/scene_test $(BUILD)/ash_run $(BUILD)/figures $(BUILD)/bench_coarsen $(BUILD)/bench_limits
+check-build: $(BUILD)/cpp_check $(BUILD)/cpp_implicit_check $(BUILD)/run_implicit_cg $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/accum_nosimd $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/fuzz_scene_replay $(BUILD)/fuzz_obj_replay $(DET_BINS) $(BUILD)/bench $(BUILD)/real_float $(BUILD)/scene_test $(BUILD)/ash_run $(BUILD)/figures $(BUILD)/bench_coarsen $(BUILD)/bench_limits $(BUILD)/fold_levels
 
 test: deps
 	@$(MAKE) --no-print-directory -j$$(nproc 2>/dev/null || echo 2) check-build $(BUILD)/run_tests
@@ -190,6 +190,11 @@ $(BUILD)/bench_coarsen: tools/bench/bench_coarsen.c adaptive_sheet.h tools/ash_s
 # spring, collision ns per point-sub-step, bytes per active point): tools/bench/bench_limits.c,
 # into bench-out/substeps.md and costs.md; one run's copies are in tools/bench/results/.
 $(BUILD)/bench_limits: tools/bench/bench_limits.c adaptive_sheet.h tools/ash_scene.h | $(BUILD)
+	$(CC) $(CFLAGS) -DASH_USE_CCD $(BENCH_INIH_CFLAGS) $< -o $@ $(BENCH_INIH_LIBS) -lccd $(LDLIBS)
+
+# Where a scene refines, per level, against the points above their split angle at that time:
+#     make build/fold_levels && build/fold_levels examples/cup_cloth.ini --set adaptivity.max_level=4
+$(BUILD)/fold_levels: tools/bench/fold_levels.c adaptive_sheet.h tools/ash_scene.h | $(BUILD)
 	$(CC) $(CFLAGS) -DASH_USE_CCD $(BENCH_INIH_CFLAGS) $< -o $@ $(BENCH_INIH_LIBS) -lccd $(LDLIBS)
 
 # Determinism: the example scenes' final state hashes per accumulation type, against the table

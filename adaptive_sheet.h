@@ -628,6 +628,11 @@ ASHDEF double ash_bending_energy(const ash_sheet *sheet);
 /* Largest crease (opposite-spring deviation) angle at any active mass, degrees. */
 ASHDEF double ash_max_crease_angle(const ash_sheet *sheet);
 
+/* The crease angle of the k-th active point of ash_get_view, degrees, as the split test sees
+   it; *tolerance (may be NULL) receives its level's split angle S + l dS. 0 (and 0) outside
+   0 .. count - 1. Where a sheet refines, and why, point by point. */
+ASHDEF double ash_point_crease_angle(const ash_sheet *sheet, int k, double *tolerance);
+
 /* 64-bit FNV-1a hash of everything that defines the sheet's state (active points, levels, state
    bits, clamps, time); it does not depend on the grid's room. Two equal hashes mean equal
    states for all practical purposes. */
@@ -7362,6 +7367,16 @@ ASHDEF double ash_max_crease_angle(const ash_sheet *s)
         if (a > worst) worst = a;
     }
     return worst;
+}
+
+ASHDEF double ash_point_crease_angle(const ash_sheet *s, int k, double *tolerance)
+{
+    size_t i;
+    if (tolerance) *tolerance = 0;
+    if (!s || k < 0 || k >= s->level_start[ASH_MAX_LEVEL + 1]) return 0.0;
+    i = (size_t)s->g.active[k];
+    if (tolerance) *tolerance = ash__level_tolerance(s, s->desc.split_angle, s->g.level[i]);
+    return ash__crease_angle(s, &s->g.buf[s->cur], i, s->g.level[i]);
 }
 
 static uint64_t ash__fnv(uint64_t h, const void *p, size_t n)
