@@ -109,6 +109,14 @@ static void split_condition_at_a_known_angle(void)
         }
         ang = ash_max_crease_angle(s);
         ENSURE_NEAR(ang, 30.0, 1e-9);
+        for (k = 0; k < v.count; k++) { /* point by point: 30 degrees on the bend line, 0 elsewhere */
+            double u, w, tol, a = ash_point_crease_angle(s, k, &tol);
+            ash_view_uv(&v, k, &u, &w);
+            ENSURE(tol == S[t]);
+            if (fabs(u - 5 / 9.0) < 1e-9 && w > 0 && w < 1) ENSURE_NEAR(a, 30.0, 1e-9);
+            else if (fabs(u - 5 / 9.0) > 1e-9) ENSURE_NEAR(a, 0.0, 1e-9);
+        }
+        ENSURE(ash_point_crease_angle(s, v.count, NULL) == 0 && ash_point_crease_angle(NULL, 0, NULL) == 0);
         ENSURE_OK(ash_step(s));
         v = ash_get_view(s);
         for (k = 0; k < v.count; k++) {
