@@ -4,6 +4,7 @@
    default; bad parameters are refused. */
 #include "adaptive_sheet.h"
 #include "test.h"
+#include <math.h>
 #include <string.h>
 
 /* examples/crease_lift.ini in code: a 10 x 10 sheet held along two opposite edges; a long box
@@ -314,6 +315,72 @@ static void a_patch_in_contact_is_never_coarsened(void)
     ash_destroy(s);
 }
 
+/* With coarsen_in_contact a patch in contact may go, but only while the coarse surface stays
+   outside the body. A sheet lies on a table with a level-2 patch in its middle: flat on the
+   table, the patch goes (without the option it stays). The same sheet over a ball whose top
+   stands 2 cm above the table under the patch: every mesh vertex and triangle centroid stays
+   outside the ball at every step, measured here from the mesh and the ball's own geometry. */
+static double worst_inside_ball(const ash_sheet *s, const double c[3], double r)
+{
+    ash_mesh m;
+    double worst = 0;
+    int t, k, a;
+    if (ash_get_mesh(s, &m) != ASH_OK) return 1e300;
+    for (t = 0; t < m.triangle_count; t++)
+        for (k = 0; k < 4; k++) { /* three corners and the centroid */
+            double p[3] = {0, 0, 0}, d2 = 0;
+            for (a = 0; a < 3; a++) {
+                if (k < 3) p[a] = m.positions[3 * m.indices[3 * t + k] + a];
+                else p[a] = (m.positions[3 * m.indices[3 * t] + a] + m.positions[3 * m.indices[3 * t + 1] + a] + m.positions[3 * m.indices[3 * t + 2] + a]) / 3;
+                d2 += (p[a] - c[a]) * (p[a] - c[a]);
+            }
+            if (r - sqrt(d2) > worst) worst = r - sqrt(d2);
+        }
+    ash_mesh_free(s, &m);
+    return worst;
+}
+
+static void coarsening_in_contact_keeps_the_surface_outside(void)
+{
+    int ball, allow;
+    for (ball = 0; ball < 2; ball++)
+        for (allow = 0; allow < 2; allow++) {
+            ash_desc d = ash_desc_default();
+            ash_body_desc bd = ash_body_desc_default();
+            ash_shape sh[2];
+            ash_sheet *s;
+            const double c[3] = {0.5, 0.5, -0.08}, r = 0.1; /* top at z = 0.02 */
+            double worst = 0;
+            int k, n0;
+            d.adaptive = 0;
+            d.coarsen_in_contact = allow;
+            d.coarsen_steps = 5;
+            d.origin[2] = 0.0051 + (ball ? 0.02 : 0);
+            d.drag = 1;
+            memset(sh, 0, sizeof sh);
+            sh[0].type = ASH_SHAPE_PLANE;
+            sh[1].type = ASH_SHAPE_SPHERE;
+            sh[1].radius = r;
+            sh[1].center[0] = c[0]; sh[1].center[1] = c[1]; sh[1].center[2] = c[2];
+            bd.shapes = sh; bd.shape_count = ball ? 2 : 1;
+            ENSURE_OK(ash_create(&d, &s));
+            ENSURE_OK(ash_add_body(s, &bd, NULL));
+            ENSURE_OK(ash_refine_region(s, 0.4, 0.4, 0.6, 0.6, 2));
+            n0 = ash_get_view(s).count;
+            for (k = 0; k < 90; k++) {
+                double w;
+                ENSURE_OK(ash_step(s));
+                if (ball && (w = worst_inside_ball(s, c, r)) > worst) worst = w;
+            }
+            test_note("%s, coarsen_in_contact %d: %d points -> %d, %lld coarsenings; deepest mesh point inside the ball %.2g m",
+                      ball ? "over a ball" : "flat on the table", allow, n0, ash_get_view(s).count,
+                      (long long)ash_get_stats(s).coarsenings_sum, worst);
+            if (!ball) ENSURE(allow ? ash_get_stats(s).coarsenings_sum > 0 : ash_get_stats(s).coarsenings_sum == 0);
+            if (ball) ENSURE_MSG(worst < 1e-3, "the surface went %.3g m into the ball", worst);
+            ash_destroy(s);
+        }
+}
+
 /* Near a thin feature with feature refinement on, the refinement stays: coarsening it would
    only have the feature test refine it again (a thrash cycle every window). */
 static void a_patch_near_a_refining_feature_is_never_coarsened(void)
@@ -432,6 +499,7 @@ TEST_SUITE(coarsen)
     TEST(a_fold_on_its_way_is_seen_before_the_patch_goes);
     TEST(a_clamped_centre_is_never_coarsened);
     TEST(a_patch_in_contact_is_never_coarsened);
+    TEST(coarsening_in_contact_keeps_the_surface_outside);
     TEST(a_patch_near_a_refining_feature_is_never_coarsened);
     TEST(off_by_default_leaves_the_stored_hash);
     TEST(bad_coarsening_parameters_are_refused);
