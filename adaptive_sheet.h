@@ -271,6 +271,10 @@
      step rolled back. Callbacks run inside ash_step: they may read the state at the start of
      the sub-step through ash_get_view, and must not call anything that changes the sheet.
 
+   BODIES  ash_add_body (static, kinematic along a path, or dynamic), ash_set_body_pose (the host
+     moves it between steps), ash_remove_body; ash_get_body_contacts and the view's contact
+     flags say what touched what in the last step.
+
    MESHES  ash_get_mesh allocates its arrays; ash_get_mesh_into writes caller buffers (sized
      once by ash_mesh_capacity, or by the counts it returns when short) and allocates nothing;
      ash_mesh_topology says when the index buffer must be uploaded again.
@@ -499,6 +503,7 @@ typedef struct ash_view {
     int core_w, core_h;    /* nodes across the grid */
     const ash_real *mass;  /* mass[index[k]]: the point's mass, kg */
     const ash_real *area;  /* area[index[k]]: the share of the sheet it stands for, m^2 */
+    const uint8_t *contact; /* contact[index[k]]: 1 if the point touched a body in the last step */
 } ash_view;
 
 /* A crack-free triangle mesh of the adaptive surface, in plain arrays an engine can upload. */
@@ -781,6 +786,12 @@ ASHDEF ash_result ash_set_body_pose(ash_sheet *sheet, int id, const double pos[3
 /* Removes body id; bodies after it move down one id. Errors: NULL, RANGE. */
 ASHDEF ash_result ash_remove_body(ash_sheet *sheet, int id);
 
+/* Body id's contacts in the last successful step: how many point and feature contacts it had
+   (a sub-step re-run after a refinement counts its contacts again) and the total impulse it
+   gave the sheet, N s (the sheet gave it the opposite). Either output may be NULL. The view's
+   contact array says which points touched a body. Errors: NULL, RANGE. */
+ASHDEF ash_result ash_get_body_contacts(const ash_sheet *sheet, int id, int *count, double impulse[3]);
+
 /* Current pose and velocities of body id (any argument but sheet may be NULL). */
 ASHDEF ash_result ash_get_body(const ash_sheet *sheet, int id, double pos[3], double quat[4],
                                double vel[3], double angvel[3]);
@@ -972,6 +983,7 @@ typedef struct ash__spring { double rest, damping; int32_t a, b; uint8_t level, 
     X(ash_real,    inv_mass,   NODE,     1,  0,            1) \
     X(ash_real,    mass_old,   NODE,     1,  ASH__NO_FILL, 1) /* before a re-lumping */ \
     X(ash_real,    area,       NODE,     1,  ASH__NO_FILL, 1) /* lumped share of the sheet, m^2 */ \
+    X(uint8_t,     touched,    NODE,     1,  0,            1) /* touched a body in the last step */ \
     X(int32_t,     t_key,      CORE,     1,  ASH__NO_FILL, 0) /* treap of active points */ \
     X(int32_t,     t_left,     CORE,     1,  ASH__NO_FILL, 0) \
     X(int32_t,     t_right,    CORE,     1,  ASH__NO_FILL, 0) \
@@ -2291,6 +2303,7 @@ static void ash__add_rerun(ash_sheet *s, ash__batch *bt, size_t idx)
 
 static void ash__mass_of_new_point(ash_sheet *s, size_t idx)
 {
+    s->g.touched[idx] = 0; /* a point born in this step has touched nothing yet */
     /* the paper's rule: every particle has the same mass; the consistent rule re-lumps after */
     s->g.mass[idx] = s->particle_mass;
     s->g.inv_mass[idx] = 1.0 / s->particle_mass;
@@ -3294,6 +3307,8 @@ struct ash__body {
     int nfeat;
     int near;                    /* passed the broad phase this sub-step */
     double ma, mm;               /* Section 5: unrefined and actual mass touching, this sub-step */
+    int contacts, last_contacts; /* point and feature contacts this step, and in the last one */
+    double impulse[3], last_impulse[3]; /* impulse the body gave the sheet, N s */
 };
 typedef struct ash__body ash__body;
 
@@ -3920,18 +3935,26 @@ static void ash__body_apply(ash__body *b, const double x[3], const double J[3])
     for (k = 0; k < 3; k++) b->b.w[k] -= dw[k];
 }
 
+/* A contact's share of its body's tally: one contact, impulse J given to the sheet. */
+static void ash__tally_contact(ash__body *bd, const double J[3])
+{
+    bd->contacts++;
+    bd->impulse[0] += J[0]; bd->impulse[1] += J[1]; bd->impulse[2] += J[2];
+}
+
 /* Point contact: push the particle out along n and fix its velocity against the body's. For an
    explicit integrator the velocity the particle is owed (pending) is folded in at contact, so a
    mass with a long period does not carry an approaching velocity into the next sub-step. */
 static void ash__point_contact(ash_sheet *s, ash__buf *b, size_t i, ash__body *bd, const double n[3], double dist)
 {
-    double pen = s->desc.thickness - dist, x[3], v[3], vb[3], vr[3];
+    double pen = s->desc.thickness - dist, x[3], v[3], vb[3], vr[3], v0[3], J[3], m_eff = s->g.mass[i];
     int k;
     b->x[i] += pen * n[0]; b->y[i] += pen * n[1]; b->z[i] += pen * n[2];
     x[0] = b->x[i]; x[1] = b->y[i]; x[2] = b->z[i];
     ash__pending_take(b, i, v);
+    v0[0] = v[0]; v0[1] = v[1]; v0[2] = v[2];
     if (bd->dynamic) {
-        double J[3], m_eff = s->g.mass[i] * (bd->mm > 0 ? bd->ma / bd->mm : 1.0);
+        m_eff = s->g.mass[i] * (bd->mm > 0 ? bd->ma / bd->mm : 1.0);
         ash__dynamic_impulse(bd, x, n, m_eff, v, J);
         for (k = 0; k < 3; k++) v[k] += J[k] / m_eff;
         ash__body_apply(bd, x, J);
@@ -3943,6 +3966,9 @@ static void ash__point_contact(ash_sheet *s, ash__buf *b, size_t i, ash__body *b
     }
     b->vx[i] = v[0]; b->vy[i] = v[1]; b->vz[i] = v[2];
     s->stats.contacts++;
+    for (k = 0; k < 3; k++) J[k] = m_eff * (v[k] - v0[k]);
+    ash__tally_contact(bd, J);
+    s->g.touched[i] = 1;
 }
 
 static int ash__box_overlap(const double a[6], const double b[6], double margin)
@@ -4190,7 +4216,9 @@ static void ash__mix_respond(ash_sheet *s, ash__buf *b, ash__mix *mx, const doub
         b->x[i] += c * dx * n[0]; b->y[i] += c * dx * n[1]; b->z[i] += c * dx * n[2];
         b->vx[i] += c * dV[0]; b->vy[i] += c * dV[1]; b->vz[i] += c * dV[2];
         for (m = 0; m < 3; m++) Jtrue[m] += mt * c * dV[m];
+        s->g.touched[i] = 1;
     }
+    ash__tally_contact(bd, Jtrue);
 }
 
 /* A feature point f of a body (f0 at the sub-step start) against one triangle of a leaf. The
@@ -4642,6 +4670,17 @@ ASHDEF ash_result ash_set_body_pose(ash_sheet *s, int id, const double pos[3], c
     b->b = b->snap = b->a;
     b->hosted = !b->dynamic;
     ash__body_pose(b, &b->a);
+    return ASH_OK;
+}
+
+ASHDEF ash_result ash_get_body_contacts(const ash_sheet *s, int id, int *count, double impulse[3])
+{
+    if (!s) return ASH_ERR_NULL;
+    ash__clear_error(s);
+    if (id < 0 || id >= s->nbodies)
+        return ash__fail((ash_sheet *)s, ASH_ERR_RANGE, "ash_get_body_contacts: id %d is not a body (0..%d)", id, s->nbodies - 1);
+    if (count) *count = s->bodies[id].last_contacts;
+    if (impulse) memcpy(impulse, s->bodies[id].last_impulse, sizeof s->bodies[id].last_impulse);
     return ASH_OK;
 }
 
@@ -6541,6 +6580,12 @@ static int ash__all_finite(const ash_sheet *s)
 
 static void ash__begin_stats(ash_sheet *s)
 {
+    int q, k;
+    for (q = 0; q < s->nbodies; q++) {
+        s->bodies[q].contacts = 0;
+        s->bodies[q].impulse[0] = s->bodies[q].impulse[1] = s->bodies[q].impulse[2] = 0;
+    }
+    for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) s->g.touched[s->g.active[k]] = 0;
     memset(&s->stats.step, 0, sizeof s->stats.step);
     s->stats.spring_evals = s->stats.substeps = s->stats.refinements = 0;
     s->stats.backups = s->stats.regenerations = 0;
@@ -6574,6 +6619,17 @@ static void ash__end_stats(ash_sheet *s, double t0)
     st->finest_level = s->finest;
     st->room = s->g.room;
     st->grid_nodes = (int)s->g.core_nodes;
+}
+
+/* A step that succeeds publishes its contact tallies (ash_get_body_contacts). */
+static void ash__commit_contacts(ash_sheet *s)
+{
+    int q;
+    for (q = 0; q < s->nbodies; q++) {
+        ash__body *b = &s->bodies[q];
+        b->last_contacts = b->contacts;
+        memcpy(b->last_impulse, b->impulse, sizeof b->impulse);
+    }
 }
 
 /* A user callback returned NaN or infinity during the step: it is undone and the callback named. */
@@ -6635,6 +6691,7 @@ ASHDEF ash_result ash_step(ash_sheet *s)
     ash__clear_undo(s);
     s->stats.steps++;
     ash__end_stats(s, t0);
+    ash__commit_contacts(s);
     return ASH_OK;
 }
 
@@ -7216,6 +7273,7 @@ ASHDEF ash_view ash_get_view(const ash_sheet *s)
     v.core_w = s->g.core_w; v.core_h = s->g.core_h;
     v.mass = s->g.mass;
     v.area = s->g.area;
+    v.contact = s->g.touched;
     return v;
 }
 

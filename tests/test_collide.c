@@ -398,6 +398,46 @@ static void feature_refinement_near_a_pole(void)
     }
 }
 
+/* Contact queries: a sheet resting on a box gets from it, each step, the impulse that holds its
+   weight (M g T along +z, within 2 % once settled), every point is flagged in the view, and a
+   body it does not touch reports no contact. */
+static void contact_queries_report_the_weight_held(void)
+{
+    ash_desc d = ash_desc_default();
+    ash_sheet *s;
+    ash_view v;
+    ash_shape ball;
+    ash_body_desc bd = ash_body_desc_default();
+    double J[3], J2[3], weight;
+    int k, n, n2, touching = 0;
+    d.origin[0] = d.origin[1] = -0.3;
+    d.origin[2] = 0.0551;
+    d.size_x = d.size_y = 0.6;
+    d.coarsen = 0;
+    d.drag = 1;
+    ENSURE_OK(ash_create(&d, &s));
+    ENSURE(add_box(s, 0, 0, 0, 0.5, 0.5, 0.05, 0.8, 0.6) == 0);
+    memset(&ball, 0, sizeof ball);
+    ball.type = ASH_SHAPE_SPHERE;
+    ball.radius = 0.1;
+    bd.shapes = &ball; bd.shape_count = 1;
+    bd.position[0] = 2;
+    ENSURE_OK(ash_add_body(s, &bd, NULL));
+    for (k = 0; k < 60; k++) ENSURE_OK(ash_step(s));
+    ENSURE_OK(ash_get_body_contacts(s, 0, &n, J));
+    ENSURE_OK(ash_get_body_contacts(s, 1, &n2, J2));
+    ENSURE(ash_get_body_contacts(s, 2, NULL, NULL) == ASH_ERR_RANGE);
+    weight = ash_total_mass(s) * 9.81 * d.time_step;
+    v = ash_get_view(s);
+    for (k = 0; k < v.count; k++) touching += v.contact[v.index[k]];
+    test_note("resting on the box: %d contacts in the step, impulse (%.3g, %.3g, %.5g) N s against M g T = %.5g; %d of %d points touching; "
+              "the far ball: %d contacts", n, J[0], J[1], J[2], weight, touching, v.count, n2);
+    ENSURE(n > 0 && n2 == 0 && J2[0] == 0 && J2[1] == 0 && J2[2] == 0);
+    ENSURE(fabs(J[2] / weight - 1) < 0.02 && fabs(J[0]) < 0.02 * weight && fabs(J[1]) < 0.02 * weight);
+    ENSURE(touching == v.count);
+    ash_destroy(s);
+}
+
 /* A body the host moves: ash_set_body_pose makes a static box host-driven, it moves at the
    velocity it was given (its pose after a step is the set pose plus velocity times the step),
    and a sheet resting on it with sticking friction is carried along with it. Bad arguments are
@@ -485,6 +525,7 @@ TEST_SUITE(collide)
     TEST(no_bodies_no_collision_work);
     TEST(kinematic_body_pushes_the_sheet);
     TEST(feature_refinement_near_a_pole);
+    TEST(contact_queries_report_the_weight_held);
     TEST(host_moves_a_body_and_carries_the_sheet);
     TEST(removing_a_body_drops_the_sheet);
 }
