@@ -29,11 +29,11 @@ typedef struct eq_scene {
    that their runs are Table 1's and the sweep's, run once. The cloth scenes are the files' own
    cloth (consistent rule, symplectic Euler, coarsening in contact) and make the headline. Each
    scene costs its reference four times (with the three perturbations), and under the
-   consistent rule a level costs about 8x the one below it (4x the points, 2x the sub-steps), so
+   consistent rule a level costs 8-10x the one below it (4x the points, 2x the sub-steps), so
    the cloth runs to level 2 and --more runs it to the files' level 3: one uniform level-3 run
    took 36 s (cup), 62 s (poles), 29 s (edge drape), 19 s (rod drape) and 174 s (curtain, 81 x 113
    points) of CPU (ash_run, user time), so the four of each scene alone are 21 minutes; level 2
-   took 2-6 s a run (the curtain 18 s). */
+   took 2-6 s a run (the curtain 18 s); results/equal_error_notes.md has the measurements. */
 static const eq_scene eq_scenes[] = {
     /* file                 name           steps  rule              integrator        kind            max level, --more */
     {"fig6_cup.ini",         "cup",         -1,    BENCH_PAPER,      BENCH_EXPLICIT,   EQ_PAPER_MODEL, 3, 3},
