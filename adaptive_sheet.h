@@ -400,7 +400,8 @@ typedef struct ash_desc {
                                    velocities for this many steps, it would still be below
                                    the split tolerance; 0..65535, 0: no look-ahead    (10)     */
     int coarsen_in_contact;     /* with coarsen on: 1 lets a patch near a body go when the
-                                   coarse surface stays outside every body; 0 keeps every
+                                   coarse surface stays outside every body and no body
+                                   edge or corner lies under the patch; 0 keeps every
                                    patch within 2 thickness of one                  (1)      */
     ash_rule rule;              /*                                            (CONSISTENT)  */
     ash_integrator integrator;  /*                                         (SYMPLECTIC_EULER) */
@@ -3720,23 +3721,57 @@ typedef struct ash__shape_ops {
     int (*features)(const ash__shape *sh, double spacing, double *f, int cap);
     void (*emit)(ash__tri_out *o, const ash__shape *sh, int seg);
     ash_result (*check)(const ash_shape *sh);
+    int (*edges)(const ash__shape *sh, double *seg, int cap); /* sharp edges, shape frame, 6 doubles each */
     int owns_points;
 } ash__shape_ops;
 
+/* A box's 12 edges. */
+static int ash__box_edges(const ash__shape *sh, double *seg, int cap)
+{
+    int n = 0, ax, s1, s2;
+    for (ax = 0; ax < 3; ax++)
+        for (s1 = -1; s1 <= 1; s1 += 2)
+            for (s2 = -1; s2 <= 1; s2 += 2) {
+                int a1 = (ax + 1) % 3, a2 = (ax + 2) % 3;
+                double *e = seg + 6 * n;
+                if (n >= cap) return n;
+                e[ax] = -sh->he[ax]; e[3 + ax] = sh->he[ax];
+                e[a1] = e[3 + a1] = s1 * sh->he[a1];
+                e[a2] = e[3 + a2] = s2 * sh->he[a2];
+                n++;
+            }
+    return n;
+}
+
+/* A cylinder's two rims, as 16 chords each. */
+static int ash__cylinder_edges(const ash__shape *sh, double *seg, int cap)
+{
+    int n = 0, r, k;
+    for (r = -1; r <= 1; r += 2)
+        for (k = 0; k < 16 && n < cap; k++, n++) {
+            double a0 = 2 * ASH__PI * k / 16, a1 = 2 * ASH__PI * (k + 1) / 16, *e = seg + 6 * n;
+            e[0] = sh->r * cos(a0); e[1] = sh->r * sin(a0); e[2] = r * sh->hh;
+            e[3] = sh->r * cos(a1); e[4] = sh->r * sin(a1); e[5] = r * sh->hh;
+        }
+    return n;
+}
+
 static const ash__shape_ops ash__shape_table[] = { /* distance, world_distance, extent, bounds,
-                                                       features, emit, check, owns_points */
+                                                       features, emit, check, edges, owns_points */
     /* ASH_SHAPE_SPHERE */
-    {ash__sphere_distance, NULL, ash__sphere_extent, NULL, NULL, ash__emit_round, NULL, 0},
+    {ash__sphere_distance, NULL, ash__sphere_extent, NULL, NULL, ash__emit_round, NULL, NULL, 0},
     /* ASH_SHAPE_BOX */
-    {ash__box_distance, NULL, ash__box_extent, NULL, ash__box_features, ash__emit_box, NULL, 0},
+    {ash__box_distance, NULL, ash__box_extent, NULL, ash__box_features, ash__emit_box, NULL, ash__box_edges, 0},
     /* ASH_SHAPE_CAPSULE */
-    {ash__capsule_distance, NULL, ash__capsule_extent, NULL, ash__capsule_features, ash__emit_round, NULL, 0},
+    {ash__capsule_distance, NULL, ash__capsule_extent, NULL, ash__capsule_features, ash__emit_round, NULL, NULL, 0},
     /* ASH_SHAPE_CYLINDER */
-    {ash__cylinder_distance, NULL, ash__cylinder_extent, NULL, ash__cylinder_features, ash__emit_cylinder, NULL, 0},
+    {ash__cylinder_distance, NULL, ash__cylinder_extent, NULL, ash__cylinder_features, ash__emit_cylinder, NULL,
+     ash__cylinder_edges, 0},
     /* ASH_SHAPE_PLANE */
-    {ash__plane_distance, NULL, NULL, ash__plane_bounds, NULL, ash__emit_plane, NULL, 0},
-    /* ASH_SHAPE_HULL */
-    {NULL, ash__hull_distance, NULL, ash__hull_bounds, ash__hull_features, ash__emit_hull, ash__hull_check, 1}
+    {ash__plane_distance, NULL, NULL, ash__plane_bounds, NULL, ash__emit_plane, NULL, NULL, 0},
+    /* ASH_SHAPE_HULL: its vertices are features; its edges are not listed (coarsening keeps a
+       patch over a hull's vertex, not over the middle of an edge) */
+    {NULL, ash__hull_distance, NULL, ash__hull_bounds, ash__hull_features, ash__emit_hull, ash__hull_check, NULL, 1}
 };
 typedef char ash__shape_table_covers_the_enum[sizeof ash__shape_table / sizeof ash__shape_table[0] ==
                                               ASH_SHAPE_COUNT ? 1 : -1];
@@ -4843,6 +4878,73 @@ static int ash__near_bodies(const ash_sheet *s, const double x[3], double margin
     return 0;
 }
 
+/* Does segment p0 p1 meet the axis-aligned box (lo xyz, hi xyz)? Slabs. */
+static int ash__segment_meets_box(const double p0[3], const double p1[3], const double box[6])
+{
+    double t0 = 0, t1 = 1;
+    int a;
+    for (a = 0; a < 3; a++) {
+        double d = p1[a] - p0[a], lo, hi;
+        if (fabs(d) < 1e-300) {
+            if (p0[a] < box[a] || p0[a] > box[3 + a]) return 0;
+            continue;
+        }
+        lo = (box[a] - p0[a]) / d;
+        hi = (box[3 + a] - p0[a]) / d;
+        if (lo > hi) { double t = lo; lo = hi; hi = t; }
+        if (lo > t0) t0 = lo;
+        if (hi < t1) t1 = hi;
+        if (t0 > t1) return 0;
+    }
+    return 1;
+}
+
+/* 1 if a body's feature (an edge or corner sample, ash__body_features) lies within the box of
+   the patch's points grown by 2 thickness: a sheet folded over a box edge has its masses
+   outside the box while the coarse triangles between them would cut the corner, so a patch in
+   contact with a feature stays (the masses' own test, ash__near_bodies, cannot see that). */
+static int ash__patch_over_feature(const ash_sheet *s, const ash__buf *b, const ash__patch *pt)
+{
+    double box[6];
+    int k, q, f;
+    size_t i = pt->p;
+    for (k = 0; k < 3; k++) box[k] = box[3 + k] = k == 0 ? b->x[i] : k == 1 ? b->y[i] : b->z[i];
+    for (k = 0; k < pt->n; k++) {
+        double x[3];
+        int a;
+        i = pt->q[k];
+        x[0] = b->x[i]; x[1] = b->y[i]; x[2] = b->z[i];
+        for (a = 0; a < 3; a++) {
+            if (x[a] < box[a]) box[a] = x[a];
+            if (x[a] > box[3 + a]) box[3 + a] = x[a];
+        }
+    }
+    for (k = 0; k < 3; k++) { box[k] -= 2 * s->desc.thickness; box[3 + k] += 2 * s->desc.thickness; }
+    for (q = 0; q < s->nbodies; q++) {
+        const ash__body *bd = &s->bodies[q];
+        int sh;
+        if (!ash__box_overlap(bd->box, box, 0)) continue;
+        for (f = 0; f < bd->nfeat; f++) {
+            double w[3];
+            ash__feature_world(bd->R, bd->b.pos, bd->feat + 6 * f, w, NULL);
+            if (ash__box_has(box, w, 0)) return 1;
+        }
+        for (sh = 0; sh < bd->nshapes; sh++) {
+            const ash__shape *shp = &bd->shapes[sh];
+            double seg[6 * 32];
+            int ne = ash__ops(shp)->edges ? ash__ops(shp)->edges(shp, seg, 32) : 0, e, a;
+            for (e = 0; e < ne; e++) {
+                double p0[3], p1[3];
+                ash__mat_vec(shp->wR, seg + 6 * e, p0);
+                ash__mat_vec(shp->wR, seg + 6 * e + 3, p1);
+                for (a = 0; a < 3; a++) { p0[a] += shp->wc[a]; p1[a] += shp->wc[a]; }
+                if (ash__segment_meets_box(p0, p1, box)) return 1;
+            }
+        }
+    }
+    return 0;
+}
+
 /* 1 if a point of the patch at p (level lev) is within 2 thickness of a body. */
 static int ash__patch_touches(const ash_sheet *s, const ash__buf *b, size_t p, int lev)
 {
@@ -4950,6 +5052,7 @@ static int ash__patch_remove(ash_sheet *s, const ash__patch *pt, double maxmove,
         if (d > worst) worst = d;
         inside = s->desc.coarsen_in_contact && ash__near_bodies(s, st, 0.5 * s->desc.thickness);
     }
+    if (!inside && s->desc.coarsen_in_contact) inside = ash__patch_over_feature(s, b, pt);
     if (inside || !(worst <= maxmove)) { /* too far from planar, or the coarse surface cuts into a body: keep it */
         for (k = 0; k < pt->n; k++) g->level[pt->q[k]] = (uint8_t)pt->lev;
         g->level[pt->p] = (uint8_t)pt->lev;
@@ -6770,7 +6873,7 @@ static const ash_desc_field ash__desc_fields[] = {
     ASH__FIELD(coarsen_lookahead, INT, ASH_FIELD_IF_COARSEN, 0, 65535, 0, 65535, "", 10, 0, 0, NULL, "adaptivity",
                "coarsen_lookahead", "a patch goes only if it would still pass the split test this many steps ahead; 0: off"),
     ASH__FIELD(coarsen_in_contact, BOOL, ASH_FIELD_IF_COARSEN, 0, 1, 0, 1, "", 1, 0, 0, NULL, "adaptivity", "coarsen_in_contact",
-               "a patch near a body may go when the coarse surface stays outside every body"),
+               "a patch near a body may go when the coarse surface stays outside every body and no edge of one lies under it"),
     ASH__FIELD(rule, ENUM, 0, 0, ASH_RULE_COUNT - 1, 0, ASH_RULE_COUNT - 1, "", ASH_RULE_CONSISTENT, 0, 0, ash__rule_names, "adaptivity", "rule",
                "paper: equal masses, stiffness doubled per level; consistent: mass and stiffness per area kept"),
     ASH__FIELD(integrator, ENUM, 0, 0, ASH_INTEGRATOR_COUNT - 1, 0, ASH_INTEGRATOR_COUNT - 1, "", ASH_SYMPLECTIC_EULER, 0, 0,

@@ -4,6 +4,7 @@
    default; bad parameters are refused. */
 #include "adaptive_sheet.h"
 #include "test.h"
+#include "tests/crossings.h"
 #include <math.h>
 #include <string.h>
 
@@ -381,6 +382,61 @@ static void coarsening_in_contact_keeps_the_surface_outside(void)
         }
 }
 
+/* A cloth dropped on a table with 0.2 m hanging over its straight edge (examples/
+   edge_drape_cloth.ini's setting, shortened): coarsening in contact may take patches off the
+   table's top but never the band folded over the edge, whose coarse triangles would cut the
+   corner while every mass stays outside. Counted independently (tests/crossings.h): no box
+   edge pierces the sheet's mesh at any step. Before the check for body edges under a patch,
+   the file's run had a box edge through the sheet in 48 of 120 steps. */
+static void coarsening_keeps_the_fold_over_a_box_edge(void)
+{
+    ash_desc d = ash_desc_default();
+    ash_body_desc bd = ash_body_desc_default();
+    ash_shape box;
+    ash_sheet *s;
+    const double c[3] = {-0.2, 0, 0.2}, h[3] = {0.3, 0.5, 0.2};
+    double seg[12 * 6];
+    int k, ns = 0, a, s1, s2, pierced = 0;
+    d.size_x = d.size_y = 0.6;
+    d.mass = 0.072;
+    d.stiffness = 20;
+    d.damping = 0.06;
+    d.bending = 3.1e-5;
+    d.drag = 1;
+    d.thickness = 0.004;
+    d.origin[0] = -0.3; d.origin[1] = -0.3; d.origin[2] = 0.414;
+    memset(&box, 0, sizeof box);
+    box.type = ASH_SHAPE_BOX;
+    box.half_extents[0] = h[0]; box.half_extents[1] = h[1]; box.half_extents[2] = h[2];
+    bd.shapes = &box; bd.shape_count = 1;
+    bd.position[0] = c[0]; bd.position[1] = c[1]; bd.position[2] = c[2];
+    bd.friction_static = 0.6; bd.friction_kinetic = 0.5;
+    for (a = 0; a < 3; a++)
+        for (s1 = -1; s1 <= 1; s1 += 2)
+            for (s2 = -1; s2 <= 1; s2 += 2, ns++) {
+                int b = (a + 1) % 3, e = (a + 2) % 3;
+                seg[6 * ns + a] = c[a] - h[a]; seg[6 * ns + 3 + a] = c[a] + h[a];
+                seg[6 * ns + b] = seg[6 * ns + 3 + b] = c[b] + s1 * h[b];
+                seg[6 * ns + e] = seg[6 * ns + 3 + e] = c[e] + s2 * h[e];
+            }
+    ENSURE_OK(ash_create(&d, &s));
+    ENSURE_OK(ash_add_body(s, &bd, NULL));
+    for (k = 0; k < 120; k++) {
+        ash_mesh m;
+        cx_segment_result r;
+        ENSURE_OK(ash_step(s));
+        ENSURE_OK(ash_get_mesh(s, &m));
+        ENSURE(cx_count_segments(m.positions, m.vertex_count, m.indices, m.triangle_count, seg, ns, &r, NULL) == CX_OK);
+        if (r.pierces) pierced++;
+        ash_mesh_free(s, &m);
+    }
+    test_note("120 steps: %d points at the end, %lld coarsenings, box edges through the sheet in %d steps",
+              ash_get_view(s).count, (long long)ash_get_stats(s).coarsenings_sum, pierced);
+    ENSURE(ash_get_stats(s).coarsenings_sum > 0);
+    ENSURE(pierced == 0);
+    ash_destroy(s);
+}
+
 /* Near a thin feature with feature refinement on, the refinement stays: coarsening it would
    only have the feature test refine it again (a thrash cycle every window). */
 static void a_patch_near_a_refining_feature_is_never_coarsened(void)
@@ -500,6 +556,7 @@ TEST_SUITE(coarsen)
     TEST(a_clamped_centre_is_never_coarsened);
     TEST(a_patch_in_contact_is_never_coarsened);
     TEST(coarsening_in_contact_keeps_the_surface_outside);
+    TEST_SLOW(coarsening_keeps_the_fold_over_a_box_edge);
     TEST(a_patch_near_a_refining_feature_is_never_coarsened);
     TEST(off_by_default_leaves_the_stored_hash);
     TEST(bad_coarsening_parameters_are_refused);

@@ -320,6 +320,8 @@ static void callbacks_returning_garbage_are_named(void)
                 ash_result r;
                 d.integrator = (ash_integrator)integ;
                 d.drag = 0.5; /* explicit Euler needs it with bending */
+                d.nx = d.ny = 5;
+                d.max_level = d.initial_room = 1; /* small and cheap: the callbacks are the point */
                 if (which == 0) { d.force = garbage_force; d.force_user = &g; }
 #ifndef ASH_USE_CHOLMOD
                 if (integ == ASH_IMPLICIT_EULER) continue;
