@@ -425,5 +425,5 @@ TEST_SUITE(contact_physics)
     TEST(resting_height_is_the_thickness);
     TEST(level1_crease_splits_above_s_plus_ds_only);
     TEST(masses_created_on_a_moving_sheet_take_its_velocity);
-    TEST(refined_sheet_keeps_momentum_under_the_consistent_rule);
+    TEST_SLOW(refined_sheet_keeps_momentum_under_the_consistent_rule);
 }

@@ -223,5 +223,5 @@ TEST_SUITE(multirate)
     TEST(multirate_keeps_momentum_and_bounds_energy);
     TEST(multirate_with_damping_loses_energy);
     TEST(multirate_costs_each_spring_its_own_rate);
-    TEST(automatic_substeps_are_near_the_limit);
+    TEST_SLOW(automatic_substeps_are_near_the_limit);
 }
