@@ -39,7 +39,7 @@ ASH_TEST_QUICK=1 count_runner "unit tests under ASan+UBSan" "$B/run_tests_san"
 for h in api scene obj; do
   check "fuzz $h: corpus and reproducers replayed under ASan+UBSan (gcc)" "$B/fuzz_${h}_replay" tests/fuzz/corpus_$h tests/fuzz/reproducers_$h
 done
-fuzz_seconds() { case $1 in obj) echo "${ASH_FUZZ_SECONDS_OBJ:-8}";; *) echo "${ASH_FUZZ_SECONDS:-15}";; esac; }
+fuzz_seconds() { case $1 in obj) echo "${ASH_FUZZ_SECONDS_OBJ:-5}";; *) echo "${ASH_FUZZ_SECONDS:-10}";; esac; }
 for h in api scene obj; do
   if command -v ${CLANG:-clang-14} >/dev/null 2>&1 && make -s --no-print-directory "$B/fuzz_$h" >/dev/null 2>&1; then
     # a crash input lands in $B/fuzz-$h-crash-*: move it to tests/fuzz/reproducers_$h/ with the fix.

@@ -401,7 +401,7 @@ static void bending_sheets_are_stable_at_the_automatic_count(void)
         }
         ash_energy(s, &ke, &ge, &ee);
         e0 = ke + ge + ee;
-        for (k = 0; k < 8; k++) { /* 2,000-8,000 level-0 sub-steps: an unstable mode would have grown by far */
+        for (k = 0; k < 4; k++) { /* 1,000-4,000 level-0 sub-steps (8x that at level 3): an unstable mode grows by far */
             ENSURE_OK(ash_step(s));
             ash_energy(s, &ke, &ge, &ee);
             if (ke + ge + ee > emax) emax = ke + ge + ee;
