@@ -356,11 +356,26 @@ typedef struct ash_allocator {
 enum { ASH_LOG_ERROR = 0, ASH_LOG_WARN = 1, ASH_LOG_INFO = 2 };
 typedef void (*ash_log_fn)(void *user, int level, const char *message);
 
-/* External force on a point (newtons), called for each mass on each of its sub-steps.
-   u, v: material coordinates in [0,1]; mass: the point's mass (kg; under the consistent rule
-   mass / (desc.mass / area) is the area it stands for); pos, vel: its state; t: time. */
-typedef void (*ash_force_fn)(void *user, double u, double v, double mass, const double pos[3],
-                             const double vel[3], double t, double force_out[3]);
+/* What the external force hook knows about the point it is called for. */
+typedef struct ash_force_point {
+    double u, v;       /* material coordinates in [0, 1] */
+    double mass;       /* kg */
+    double area;       /* m^2: the share of the sheet the point stands for (ash_view.area); the
+                          areas of all points add up to size_x size_y under either rule */
+    double normal[3];  /* unit normal of the surface at the point, from its level's lattice
+                          neighbours (+axis_u x axis_v on the flat sheet); 0 if degenerate */
+    double pos[3], vel[3];
+    double t;          /* s */
+    int index;         /* the point's k in ash_get_view */
+    int level;
+} ash_force_point;
+
+/* External force on a point (newtons) into force_out (zeroed before the call), called for
+   each mass on each of its sub-steps: pressure is p->area times a pressure along p->normal. */
+typedef void (*ash_force_fn)(void *user, const ash_force_point *p, double force_out[3]);
+
+/* Wind velocity (m/s) at time t and position pos, for gusts: replaces desc.wind when set. */
+typedef void (*ash_wind_fn)(void *user, double t, const double pos[3], double wind_out[3]);
 
 /* Prescribed path of a clamped point: its position at time t (seconds since create). */
 typedef void (*ash_path_fn)(void *user, double t, double pos_out[3]);
@@ -379,6 +394,11 @@ typedef struct ash_desc {
                                    paper's membrane (THE MODEL, Bending)      (9.807e-6)    */
     double gravity[3];          /* m/s^2                                        (0,0,-9.81) */
     double drag;                /* air drag per unit mass, force -drag m v, 1/s    (0)      */
+    double air_density;         /* rho, for wind_drag and wind_lift, kg/m^3        (1.2)    */
+    double wind[3];             /* wind velocity, m/s; wind_fn replaces it     (0, 0, 0)    */
+    double wind_drag;           /* C_d of the surface's triangles (THE MODEL, Wind); 0 and
+                                   wind_lift 0: no aerodynamics                     (0)      */
+    double wind_lift;           /* C_l of the surface's triangles                   (0)      */
     double time_step;           /* T, s                                            (1/60)   */
     int substeps;               /* level-0 sub-steps per step; 0: the smallest count that
                                    satisfies the stability bound                   (0)      */
@@ -407,8 +427,14 @@ typedef struct ash_desc {
     ash_integrator integrator;  /*                                         (SYMPLECTIC_EULER) */
     int check_stability;        /* 1: refuse a step above the explicit bound       (1)      */
     double thickness;           /* collision radius of a point, m                  (0.005)  */
+    int max_points;             /* budget: refinement waits past this many active points
+                                   (ash_stats.deferred); 0: no cap                  (0)      */
+    double step_budget;         /* budget: refinement waits once a step has run this long
+                                   (desc.clock, s; not reproducible); 0: none       (0)      */
     ash_force_fn force;         /* optional external force                          (NULL)   */
     void *force_user;
+    ash_wind_fn wind_fn;        /* optional wind field (gusts), replacing desc.wind (NULL)   */
+    void *wind_user;
     ash_allocator allocator;    /* alloc NULL: ASH_MALLOC / ASH_FREE                        */
     ash_log_fn log;             /* NULL: silent */
     void *log_user;
@@ -490,6 +516,12 @@ typedef struct ash_stats {
        moved at a removed point (m; bounded by sin(U + l dS) min(hx, hy) / 2^l). */
     int64_t coarsenings, coarsenings_sum, thrash_cycles, thrash_cycles_sum;
     double coarsen_energy, coarsen_energy_sum, coarsen_move, coarsen_move_max;
+    /* Budget (desc.max_points, desc.step_budget): split candidates it turned away (a candidate
+       that stays creased is counted again at each sub-step it waits), last step and totals;
+       budget_bound is 1 if it turned any away in the last step, and that step's coarsening
+       then removed calm patches after one calm step instead of coarsen_steps. */
+    int64_t deferred, deferred_sum;
+    int budget_bound;
 } ash_stats;
 
 /* Zero-copy read-only view of the active points. index[k] is the grid index of the k-th active
@@ -583,8 +615,22 @@ ASHDEF ash_result ash_unclamp(ash_sheet *sheet, int i, int j);
    point. Errors: NULL (sheet), RANGE (k not active), NOMEM. */
 ASHDEF ash_result ash_pin(ash_sheet *sheet, int k, ash_path_fn path, void *user);
 
-/* Releases the pin of the k-th active point (RANGE if it is not pinned). */
+/* Releases the pin of the k-th active point, whatever holds it (RANGE if it is not pinned). */
 ASHDEF ash_result ash_unpin(ash_sheet *sheet, int k);
+
+/* Pins the k-th active point to body id (an attachment: a cape on a character, a flag on its
+   pole): it moves with the body as if glued at offset (m, in the body's frame; NULL: where the
+   point is now), taking the body's pose at the end of every sub-step and the velocity that
+   gets it there. One way: the sheet does not pull the body. Pinning again replaces what held
+   the point; ash_unpin releases it; ash_remove_body releases the body's pins. Errors: NULL
+   (sheet), RANGE (k, id), NOT_FINITE (offset), NOMEM. */
+ASHDEF ash_result ash_pin_to_body(ash_sheet *sheet, int k, int id, const double offset[3]);
+
+/* *k receives the active point nearest to material (u, v) (distances in metres on the flat
+   sheet; ties to the lower k), for ash_pin, ash_pin_to_body or ash_set_point by (u, v):
+   refine first (ash_refine_region) where a pin must sit closer than the coarse spacing.
+   Errors: NULL (sheet or k), RANGE ((u, v) outside [0, 1] x [0, 1]; *k = -1). */
+ASHDEF ash_result ash_find_point(const ash_sheet *sheet, double u, double v, int *k);
 
 /* Refines every mass in the material rectangle [u0,u1] x [v0,v1] (each in [0,1], u0 <= u1,
    v0 <= v1) until every mass there is at `level` (<= max_level); the 8 new masses of each
@@ -784,7 +830,8 @@ ASHDEF int ash_body_count(const ash_sheet *sheet);
 ASHDEF ash_result ash_set_body_pose(ash_sheet *sheet, int id, const double pos[3], const double quat[4],
                                     const double vel[3], const double angvel[3]);
 
-/* Removes body id; bodies after it move down one id. Errors: NULL, RANGE. */
+/* Removes body id; bodies after it move down one id, and points pinned to it are released
+   (ash_pin_to_body). Errors: NULL, RANGE. */
 ASHDEF ash_result ash_remove_body(ash_sheet *sheet, int id);
 
 /* Body id's contacts in the last successful step: how many point and feature contacts it had
@@ -946,12 +993,15 @@ typedef struct ash__buf {
 #undef ASH__BUF_FIELD
 } ash__buf;
 
-/* A pinned point: its lattice coordinates at ASH_MAX_LEVEL (independent of the grid's room). */
+/* A pinned point: its lattice coordinates at ASH_MAX_LEVEL (independent of the grid's room),
+   and what holds it: body >= 0 (at offset in its frame), else path, else anchor. */
 typedef struct ash__clamp {
     int32_t fi, fj;
     ash_path_fn path;
     void *user;
     double anchor[3];
+    int body;
+    double offset[3];
 } ash__clamp;
 
 typedef struct ash__undo {
@@ -1001,6 +1051,9 @@ typedef struct ash__spring { double rest, damping; int32_t a, b; uint8_t level, 
     X(ash_real,    fx,         NODE,     1,  ASH__NO_FILL, 0) /* their scattered forces */ \
     X(ash_real,    fy,         NODE,     1,  ASH__NO_FILL, 0) \
     X(ash_real,    fz,         NODE,     1,  ASH__NO_FILL, 0) \
+    X(ash_real,    wx,         NODE,     1,  0,            1) /* wind force on a mass this */ \
+    X(ash_real,    wy,         NODE,     1,  0,            1) /* level-0 sub-step, N (>>wind) */ \
+    X(ash_real,    wz,         NODE,     1,  0,            1) \
     X(int32_t,     hash_start, HASH,     1,  ASH__NO_FILL, 0) /* leaf hash: cell -> leaves */ \
     X(int32_t,     hash_items, CORE,     16, ASH__NO_FILL, 0) \
     X(uint16_t,    calm,       NODE,     1,  0,            1) /* coarsening: flat steps of the */ \
@@ -1067,7 +1120,9 @@ struct ash_sheet {
     double feature_distance;
     struct ash__implicit *implicit; /* implicit solver state (>>implicit), NULL until used */
     int general_kernels;     /* 1: every force through the general gather (tests compare) */
+    int wind;                /* the desc has aerodynamics (>>wind) */
     struct ash__bending *bend; /* bending pair coefficients (>>bending), NULL without bending */
+    double step_t0;          /* when this ash_step began (desc.clock), for desc.step_budget */
     char err[256];
     char garbage[160];       /* this step's first user callback that returned NaN or infinity */
 };
@@ -1652,17 +1707,59 @@ static int ash__neighbour(const ash_sheet *s, const ash__buf *b, size_t idx, int
 #endif
 
 /* Adds the user's external force on the mass at idx to f. */
+/* Unit normal of the surface at the mass idx: the cross product of its level's lattice
+   tangents (central differences, one-sided at the sheet's border), so +axis_u x axis_v on the
+   flat sheet; (0, 0, 0) where the tangents are parallel. */
+static void ash__point_normal(const ash_sheet *s, const ash__buf *b, size_t idx, double n[3])
+{
+    const ash__grid *g = &s->g;
+    int i, j, k, sp = 1 << (g->room - g->level[idx]);
+    double a[6], c[6], tu[3], tv[3], len;
+    ash__ij(g, idx, &i, &j);
+    ash__state_at(s, b, i + sp < g->core_w ? i + sp : i, j, a);
+    ash__state_at(s, b, i - sp >= 0 ? i - sp : i, j, c);
+    for (k = 0; k < 3; k++) tu[k] = a[k] - c[k];
+    ash__state_at(s, b, i, j + sp < g->core_h ? j + sp : j, a);
+    ash__state_at(s, b, i, j - sp >= 0 ? j - sp : j, c);
+    for (k = 0; k < 3; k++) tv[k] = a[k] - c[k];
+    n[0] = tu[1] * tv[2] - tu[2] * tv[1];
+    n[1] = tu[2] * tv[0] - tu[0] * tv[2];
+    n[2] = tu[0] * tv[1] - tu[1] * tv[0];
+    len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (k = 0; k < 3; k++) n[k] = len > 0 ? n[k] / len : 0;
+}
+
+/* The k of active point idx in ash_get_view (the active list is in grid order); -1 if none. */
+static int ash__view_index(const ash_sheet *s, size_t idx)
+{
+    int lo = 0, hi = s->level_start[ASH_MAX_LEVEL + 1] - 1;
+    while (lo <= hi) {
+        int mid = lo + (hi - lo) / 2;
+        size_t q = (size_t)s->g.active[mid];
+        if (q == idx) return mid;
+        if (q < idx) lo = mid + 1; else hi = mid - 1;
+    }
+    return -1;
+}
+
 static void ash__external_force(const ash_sheet *s, const ash__buf *b, size_t idx, double m, double t, double f[3])
 {
-    double pos[3], vel[3], fe[3] = {0, 0, 0}, u, v;
+    ash_force_point p;
+    double fe[3] = {0, 0, 0};
     int i, j;
     ash__ij(&s->g, idx, &i, &j);
-    u = (double)i / (double)(s->g.core_w - 1);
-    v = (double)j / (double)(s->g.core_h - 1);
-    pos[0] = b->x[idx]; pos[1] = b->y[idx]; pos[2] = b->z[idx];
-    vel[0] = b->vx[idx]; vel[1] = b->vy[idx]; vel[2] = b->vz[idx];
-    s->desc.force(s->desc.force_user, u, v, m, pos, vel, t, fe);
-    ash__note_garbage(s, fe, 3, "desc.force returned (%g, %g, %g) N at (u, v) = (%g, %g), t = %g s", fe[0], fe[1], fe[2], u, v, t);
+    p.u = (double)i / (double)(s->g.core_w - 1);
+    p.v = (double)j / (double)(s->g.core_h - 1);
+    p.mass = m;
+    p.area = s->g.area[idx];
+    ash__point_normal(s, b, idx, p.normal);
+    p.pos[0] = b->x[idx]; p.pos[1] = b->y[idx]; p.pos[2] = b->z[idx];
+    p.vel[0] = b->vx[idx]; p.vel[1] = b->vy[idx]; p.vel[2] = b->vz[idx];
+    p.t = t;
+    p.index = ash__view_index(s, idx);
+    p.level = s->g.level[idx];
+    s->desc.force(s->desc.force_user, &p, fe);
+    ash__note_garbage(s, fe, 3, "desc.force returned (%g, %g, %g) N at (u, v) = (%g, %g), t = %g s", fe[0], fe[1], fe[2], p.u, p.v, t);
     f[0] += fe[0]; f[1] += fe[1]; f[2] += fe[2];
 }
 
@@ -1718,6 +1815,7 @@ static inline void ash__accel_finish(const ash_sheet *s, const ash__buf *b, size
     ASH__ACC_ADD(fx, m * (s->desc.gravity[0] - s->desc.drag * p[3]));
     ASH__ACC_ADD(fy, m * (s->desc.gravity[1] - s->desc.drag * p[4]));
     ASH__ACC_ADD(fz, m * (s->desc.gravity[2] - s->desc.drag * p[5]));
+    if (s->wind) { ASH__ACC_ADD(fx, s->g.wx[idx]); ASH__ACC_ADD(fy, s->g.wy[idx]); ASH__ACC_ADD(fz, s->g.wz[idx]); }
     if (s->desc.force) {
         double fe[3] = {0, 0, 0};
         ash__external_force(s, b, idx, m, t, fe);
@@ -2010,12 +2108,29 @@ static double ash__bend_stiffness_bound(const ash_desc *d, int l)
    needs dt < c/k and w^2 dt (2 c/k - dt) < 4; symplectic Euler needs w^2 dt (dt + 2 c/k) < 4
    (Jury conditions on the 2x2 update). w^2 is bounded by Gershgorin: 2 max(sum of k at a
    mass / m). */
+/* The desc has aerodynamics: air, and a coefficient for it to act through. */
+static int ash__has_wind(const ash_desc *d)
+{
+    return d->air_density > 0 && (d->wind_drag > 0 || d->wind_lift > 0);
+}
+
+/* The damping rate the wind adds to a mass, 1/s: dF/dv of a plate across the flow is
+   rho C A |u|, over the mass of that area. The bound takes |u| = |desc.wind|: gusts from
+   desc.wind_fn and the sheet's own speed are not in it. */
+static double ash__wind_rate(const ash_desc *d)
+{
+    double w = sqrt(d->wind[0] * d->wind[0] + d->wind[1] * d->wind[1] + d->wind[2] * d->wind[2]);
+    if (!ash__has_wind(d)) return 0;
+    return d->air_density * (d->wind_drag + d->wind_lift) * w * d->size_x * d->size_y / d->mass;
+}
+
 static int ash__stable_at(const ash_desc *d, double dt0)
 {
     const ash__integrator_traits *it = &ash__integrators[d->integrator];
     double hx = d->size_x / (d->nx - 1), hy = d->size_y / (d->ny - 1);
     double m_paper = d->mass / ((double)d->nx * d->ny);
     double m_cell = d->mass / (d->size_x * d->size_y) * hx * hy;
+    double drag = d->drag + ash__wind_rate(d);
     int l;
     if (!it->stable) return 1;
     for (l = 0; l <= d->max_level; l++) {
@@ -2049,12 +2164,12 @@ static int ash__stable_at(const ash_desc *d, double dt0)
         wb2 = ash__bend_stiffness_bound(d, l) / (d->rule == ASH_RULE_PAPER ? m : 0.25 * m);
         w2 += wb2;
         tau = d->damping / d->stiffness * (d->rule == ASH_RULE_PAPER ? 1.0 : ldexp(1.0, -l));
-        if (!(d->drag * dt < 1.0)) return 0; /* drag alone: |1 - drag dt| < 1, with margin */
+        if (!(drag * dt < 1.0)) return 0; /* drag alone: |1 - drag dt| < 1, with margin */
         if (!it->stable(w2, dt, tau)) return 0;
         if (border > 1.0 && !it->stable(w2 * border * border, dt, 0.0)) return 0; /* the multirate margin, undamped */
         /* a bending mode out of the plane has no dashpot (the springs' act along them), only
            drag: damping rate drag, so tau = drag / w^2 (forward Euler needs drag > 0) */
-        if (wb2 > 0 && !it->stable(wb2, dt, d->drag / wb2)) return 0;
+        if (wb2 > 0 && !it->stable(wb2, dt, drag / wb2)) return 0;
     }
     return 1;
 }
@@ -2184,8 +2299,24 @@ static void ash__advance(ash_sheet *s, const int32_t *list, int n, int lmin, int
     s->stats.spring_evals += evals;
 }
 
-/* Clamped masses take their path's position at the end of the sub-step and the velocity that
-   gets them there. */
+static void ash__pin_body_target(ash_sheet *s, const ash__clamp *cl, double t, double dtf, double p[3]);
+
+/* Where clamp or pin c is at t + dtf: on its body, on its path, or at its anchor. */
+static void ash__clamp_target(ash_sheet *s, int c, double t, double dtf, double p[3])
+{
+    const ash__clamp *cl = &s->clamps[c];
+    if (cl->body >= 0) {
+        ash__pin_body_target(s, cl, t, dtf, p);
+    } else if (cl->path) {
+        cl->path(cl->user, t + dtf, p);
+        ash__note_garbage(s, p, 3, "the path of clamp or pin %d returned (%g, %g, %g) m at t = %g s", c, p[0], p[1], p[2], t + dtf);
+    } else {
+        p[0] = cl->anchor[0]; p[1] = cl->anchor[1]; p[2] = cl->anchor[2];
+    }
+}
+
+/* Clamped masses take their target's position at the end of the sub-step and the velocity
+   that gets them there. */
 static void ash__advance_clamps(ash_sheet *s, double t, double dtf)
 {
     ash__grid *g = &s->g;
@@ -2193,13 +2324,9 @@ static void ash__advance_clamps(ash_sheet *s, double t, double dtf)
     ash__buf *b = &g->buf[s->cur ^ 1];
     int c;
     for (c = 0; c < s->nclamps; c++) {
-        const ash__clamp *cl = &s->clamps[c];
-        size_t i = ash__clamp_idx(g, cl);
+        size_t i = ash__clamp_idx(g, &s->clamps[c]);
         double p[3];
-        if (cl->path) {
-            cl->path(cl->user, t + dtf, p);
-            ash__note_garbage(s, p, 3, "the path of clamp or pin %d returned (%g, %g, %g) m at t = %g s", c, p[0], p[1], p[2], t + dtf);
-        } else { p[0] = cl->anchor[0]; p[1] = cl->anchor[1]; p[2] = cl->anchor[2]; }
+        ash__clamp_target(s, c, t, dtf, p);
         b->x[i] = p[0]; b->y[i] = p[1]; b->z[i] = p[2];
         b->vx[i] = (p[0] - a->x[i]) / dtf;
         b->vy[i] = (p[1] - a->y[i]) / dtf;
@@ -2400,6 +2527,7 @@ static ash_result ash__refine_node(ash_sheet *s, ash__batch *bt, size_t *idx)
         ash__log_undo(s, qi, qj, ASH__INACTIVE);
         g->level[q] = (uint8_t)(lev + 1);
         g->mass_old[q] = 0;
+        g->wx[q] = g->wy[q] = g->wz[q] = 0; /* its share stays with its parents until the next pass */
         ash__mass_of_new_point(s, q);
         ash__tree_insert(g, (int32_t)q);
         ash__add_rerun(s, bt, q);
@@ -2584,20 +2712,24 @@ static void ash__ensure_springs(ash_sheet *s)
     s->g.springs_valid = 1;
 }
 
-/* Adds force f to lattice point q: to the mass itself, or spread over the masses it is
-   interpolated from. */
-static void ash__spring_scatter(ash_sheet *s, size_t q, const double f[3])
+/* Adds force f to lattice point q in the force rows X, Y, Z: to the mass itself, or spread
+   over the masses it is interpolated from. */
+static void ash__scatter(ash_sheet *s, size_t q, const double f[3], ash_real *X, ash_real *Y, ash_real *Z)
 {
-    ash__grid *g = &s->g;
     ash__mix mx;
     int k;
-    if (ash__active(g, q)) { g->fx[q] += f[0]; g->fy[q] += f[1]; g->fz[q] += f[2]; return; }
+    if (ash__active(&s->g, q)) { X[q] += f[0]; Y[q] += f[1]; Z[q] += f[2]; return; }
     ash__mix_of(s, q, &mx);
     for (k = 0; k < mx.n; k++) {
-        g->fx[mx.idx[k]] += mx.w[k] * f[0];
-        g->fy[mx.idx[k]] += mx.w[k] * f[1];
-        g->fz[mx.idx[k]] += mx.w[k] * f[2];
+        X[mx.idx[k]] += mx.w[k] * f[0];
+        Y[mx.idx[k]] += mx.w[k] * f[1];
+        Z[mx.idx[k]] += mx.w[k] * f[2];
     }
+}
+
+static void ash__spring_scatter(ash_sheet *s, size_t q, const double f[3])
+{
+    ash__scatter(s, q, f, s->g.fx, s->g.fy, s->g.fz);
 }
 
 static void ash__spring_state(const ash_sheet *s, const ash__buf *b, size_t q, double out[6])
@@ -2610,6 +2742,102 @@ static void ash__spring_state(const ash_sheet *s, const ash__buf *b, size_t q, d
     }
     ash__ij(&s->g, q, &i, &j);
     ash__state_at(s, b, i, j, out);
+}
+
+/* >>wind -------------------------------------------------------------------------------
+   Aerodynamics on the adaptive surface (THE MODEL, Wind). Each leaf cell is two triangles, cut
+   along either diagonal (corners masses or virtual points); a triangle of area A, unit normal
+   n and mean velocity v in wind w (at the cell's centre) feels, with u = w - v,
+       F = rho A / 2 ( C_d |u| (u.n) n  +  C_l (u.n) (|u| n - (u.n) u / |u|) ):
+   pressure drag along the normal (a plate across the flow: rho C_d A |u|^2 / 2; along it:
+   nothing), and lift across the flow in the plane of u and n (largest at 45 degrees). In still
+   air (w = 0) the drag term takes energy (F.v = -rho C_d A |v| (v.n)^2 / 2) and the lift term
+   none. A third of F goes to each of the triangle's corners and the cell takes the mean of its
+   two cuts, so each corner of a flat cell gets a quarter, as it gets a quarter of the cell's
+   area as mass (>>mass): a flat sheet of the consistent rule falls flat, whatever its
+   refinement. A virtual corner passes its share to the masses it is interpolated from, so the
+   total is that of the triangles: area, not mass, carries it, under either rule. The pass runs at the start of every level-0 sub-step
+   (every implicit step) from that instant's state and the masses hold their share until the
+   next; a mass created meanwhile starts with none (its parents carry its share). */
+
+/* The force on one triangle with corner states p0, p1, p2 (position, velocity) in wind w. */
+static void ash__triangle_wind(const ash_sheet *s, const double *p0, const double *p1, const double *p2, const double w[3], double f[3])
+{
+    const ash_desc *d = &s->desc;
+    double e1[3], e2[3], n[3], u[3], area2, un, umag, q;
+    int k;
+    f[0] = f[1] = f[2] = 0;
+    for (k = 0; k < 3; k++) {
+        e1[k] = p1[k] - p0[k];
+        e2[k] = p2[k] - p0[k];
+    }
+    n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+    n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+    n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+    area2 = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (!(area2 > 0)) return; /* a collapsed triangle meets no air */
+    for (k = 0; k < 3; k++) {
+        n[k] /= area2;
+        u[k] = w[k] - (p0[3 + k] + p1[3 + k] + p2[3 + k]) / 3.0;
+    }
+    umag = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    if (!(umag > 0)) return;
+    un = u[0] * n[0] + u[1] * n[1] + u[2] * n[2];
+    q = 0.25 * d->air_density * area2; /* rho A / 2 */
+    for (k = 0; k < 3; k++)
+        f[k] = q * (d->wind_drag * umag * un * n[k] + d->wind_lift * un * (umag * n[k] - un * u[k] / umag));
+}
+
+typedef struct ash__wind_ctx { const ash__buf *b; double t; } ash__wind_ctx;
+
+static void ash__wind_leaf(ash_sheet *s, void *ctx, int i, int j, int lev)
+{
+    /* corners 0 1 2 3 counter-clockwise from (i, j); the cuts 0-2 and 1-3, two triangles each */
+    static const int tri[4][3] = {{0, 1, 2}, {0, 2, 3}, {0, 1, 3}, {1, 2, 3}};
+    const ash__wind_ctx *wc = (const ash__wind_ctx *)ctx;
+    const ash_desc *d = &s->desc;
+    const ash__grid *g = &s->g;
+    int sp = 1 << (g->room - lev), k, m;
+    size_t q[4];
+    double st[4][6], fc[4][3] = {{0}}, w[3];
+    q[0] = ash__idx(g, i, j);
+    q[1] = ash__idx(g, i + sp, j);
+    q[2] = ash__idx(g, i + sp, j + sp);
+    q[3] = ash__idx(g, i, j + sp);
+    for (k = 0; k < 4; k++) ash__spring_state(s, wc->b, q[k], st[k]);
+    if (d->wind_fn) {
+        double c[3];
+        for (m = 0; m < 3; m++) c[m] = 0.25 * (st[0][m] + st[1][m] + st[2][m] + st[3][m]);
+        d->wind_fn(d->wind_user, wc->t, c, w);
+        ash__note_garbage(s, w, 3, "desc.wind_fn returned (%g, %g, %g) m/s at (%g, %g, %g) m, t = %g s", w[0], w[1], w[2], c[0], c[1], c[2], wc->t);
+        if (!(ash__finite(w[0]) && ash__finite(w[1]) && ash__finite(w[2]))) return; /* the step is refused */
+    } else {
+        for (m = 0; m < 3; m++) w[m] = d->wind[m];
+    }
+    for (k = 0; k < 4; k++) {
+        double f[3];
+        ash__triangle_wind(s, st[tri[k][0]], st[tri[k][1]], st[tri[k][2]], w, f);
+        for (m = 0; m < 3; m++) { /* a third to each corner, half for the mean of the two cuts */
+            fc[tri[k][0]][m] += f[m] / 6.0;
+            fc[tri[k][1]][m] += f[m] / 6.0;
+            fc[tri[k][2]][m] += f[m] / 6.0;
+        }
+    }
+    for (k = 0; k < 4; k++) ash__scatter(s, q[k], fc[k], s->g.wx, s->g.wy, s->g.wz);
+}
+
+/* The wind's share of every mass from the state in b at time t. */
+static void ash__wind_pass(ash_sheet *s, const ash__buf *b, double t)
+{
+    ash__wind_ctx wc;
+    int k;
+    for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
+        size_t i = (size_t)s->g.active[k];
+        s->g.wx[i] = s->g.wy[i] = s->g.wz[i] = 0;
+    }
+    wc.b = b;
+    wc.t = t;
+    ash__walk_leaves(s, &wc, ash__wind_leaf);
 }
 
 /* Force of one spring on its end a (end b receives the opposite); returns its elastic energy. */
@@ -2708,6 +2936,7 @@ static inline void ash__node_force(const ash_sheet *s, const ash__buf *b, size_t
     int q;
     v[0] = b->vx[i]; v[1] = b->vy[i]; v[2] = b->vz[i];
     for (q = 0; q < 3; q++) f[q] += m * (s->desc.gravity[q] - s->desc.drag * v[q]);
+    if (s->wind) { f[0] += s->g.wx[i]; f[1] += s->g.wy[i]; f[2] += s->g.wz[i]; }
     if (s->desc.force) ash__external_force(s, b, i, m, t, f);
 }
 
@@ -3855,35 +4084,54 @@ static void ash__quat_omega(const double q0[4], const double q1[4], double dt, d
 
 /* End-of-sub-step state of a body from its start state: a kinematic body follows its path,
    a dynamic one moves ballistically (symplectic Euler; contacts add impulses afterwards). */
-static void ash__body_advance(ash_sheet *s, ash__body *b, double t, double dtf)
+static void ash__body_end_state(ash_sheet *s, const ash__body *b, double t, double dtf, ash__bstate *e)
 {
     int k;
     if (b->path) {
         double pose[7];
-        b->path(b->path_user, t + dtf, b->b.pos, b->b.q);
-        memcpy(pose, b->b.pos, sizeof b->b.pos);
-        memcpy(pose + 3, b->b.q, sizeof b->b.q);
+        b->path(b->path_user, t + dtf, e->pos, e->q);
+        memcpy(pose, e->pos, sizeof e->pos);
+        memcpy(pose + 3, e->q, sizeof e->q);
         ash__note_garbage(s, pose, 7, "the path of body %d returned a pose with NaN or infinity at t = %g s", (int)(b - s->bodies), t + dtf);
-        ash__quat_normalize(b->b.q);
-        for (k = 0; k < 3; k++) b->b.vel[k] = (b->b.pos[k] - b->a.pos[k]) / dtf;
-        ash__quat_omega(b->a.q, b->b.q, dtf, b->b.w);
+        ash__quat_normalize(e->q);
+        for (k = 0; k < 3; k++) e->vel[k] = (e->pos[k] - b->a.pos[k]) / dtf;
+        ash__quat_omega(b->a.q, e->q, dtf, e->w);
     } else if (b->dynamic || b->hosted) {
         double q[4], w[3];
-        b->b = b->a;
+        *e = b->a;
         if (b->dynamic && b->use_gravity)
-            for (k = 0; k < 3; k++) b->b.vel[k] += s->desc.gravity[k] * dtf;
-        for (k = 0; k < 3; k++) b->b.pos[k] += b->b.vel[k] * dtf;
-        w[0] = b->b.w[0]; w[1] = b->b.w[1]; w[2] = b->b.w[2];
+            for (k = 0; k < 3; k++) e->vel[k] += s->desc.gravity[k] * dtf;
+        for (k = 0; k < 3; k++) e->pos[k] += e->vel[k] * dtf;
+        w[0] = e->w[0]; w[1] = e->w[1]; w[2] = e->w[2];
         q[0] = b->a.q[0] + 0.5 * dtf * (-w[0] * b->a.q[1] - w[1] * b->a.q[2] - w[2] * b->a.q[3]);
         q[1] = b->a.q[1] + 0.5 * dtf * (w[0] * b->a.q[0] + w[1] * b->a.q[3] - w[2] * b->a.q[2]);
         q[2] = b->a.q[2] + 0.5 * dtf * (-w[0] * b->a.q[3] + w[1] * b->a.q[0] + w[2] * b->a.q[1]);
         q[3] = b->a.q[3] + 0.5 * dtf * (w[0] * b->a.q[2] - w[1] * b->a.q[1] + w[2] * b->a.q[0]);
         ash__quat_normalize(q);
-        for (k = 0; k < 4; k++) b->b.q[k] = q[k];
+        for (k = 0; k < 4; k++) e->q[k] = q[k];
     } else {
-        b->b = b->a;
+        *e = b->a;
     }
+}
+
+static void ash__body_advance(ash_sheet *s, ash__body *b, double t, double dtf)
+{
+    ash__body_end_state(s, b, t, dtf, &b->b);
     ash__body_pose(b, &b->b);
+}
+
+/* A pin on a body: its offset carried by the body's pose at t + dtf (from the pose at the
+   sub-step's start, as ash__body_advance will move it; a dynamic body's contact impulses of
+   this sub-step come after, so the pin follows them one sub-step late). */
+static void ash__pin_body_target(ash_sheet *s, const ash__clamp *cl, double t, double dtf, double p[3])
+{
+    const ash__body *b = &s->bodies[cl->body];
+    ash__bstate e;
+    double R[9];
+    ash__body_end_state(s, b, t, dtf, &e);
+    ash__quat_to_R(e.q, R);
+    ash__mat_vec(R, cl->offset, p);
+    p[0] += e.pos[0]; p[1] += e.pos[1]; p[2] += e.pos[2];
 }
 
 /* World inverse inertia applied to a vector: R diag(1/I) R^T v. */
@@ -4721,12 +4969,22 @@ ASHDEF ash_result ash_get_body_contacts(const ash_sheet *s, int id, int *count, 
 
 ASHDEF ash_result ash_remove_body(ash_sheet *s, int id)
 {
+    int c;
     if (!s) return ASH_ERR_NULL;
     ash__clear_error(s);
     if (id < 0 || id >= s->nbodies) return ash__fail(s, ASH_ERR_RANGE, "ash_remove_body: id %d is not a body (0..%d)", id, s->nbodies - 1);
     ash__body_free(&s->al, &s->bodies[id]);
     memmove(s->bodies + id, s->bodies + id + 1, sizeof(ash__body) * (size_t)(s->nbodies - id - 1));
     s->nbodies--;
+    for (c = s->nclamps - 1; c >= 0; c--) { /* its pins let go; later bodies' pins follow the ids down */
+        ash__clamp *cl = &s->clamps[c];
+        if (cl->body == id) {
+            s->g.flags[ash__clamp_idx(&s->g, cl)] &= (uint8_t)~ASH__FLAG_CLAMPED;
+            *cl = s->clamps[--s->nclamps];
+        } else if (cl->body > id) {
+            cl->body--;
+        }
+    }
     return ASH_OK;
 }
 
@@ -5000,7 +5258,7 @@ static void ash__check_thrash(ash_sheet *s, size_t p, int lev)
 /* Calm steps a patch at p needs: coarsen_steps, doubled for each thrash cycle it made. */
 static int ash__window(const ash_sheet *s, size_t p)
 {
-    long w = (long)s->desc.coarsen_steps << s->g.strikes[p];
+    long w = (long)(s->stats.budget_bound ? 1 : s->desc.coarsen_steps) << s->g.strikes[p]; /* the budget: coarsening first */
     return w > 65535 ? 65535 : (int)w;
 }
 
@@ -5837,7 +6095,7 @@ static ash_result ash__imp_clamp_targets(ash_sheet *s, ash__implicit *im, double
 {
     const ash__grid *g = &s->g;
     const ash__buf *a = &g->buf[s->cur];
-    int c, m;
+    int c;
     if (s->nclamps > im->clamp_cap) {
         int cap = s->nclamps + 8;
         ash__imp_clamp *nc = (ash__imp_clamp *)ash__alloc(&s->al, sizeof(ash__imp_clamp) * (size_t)cap);
@@ -5847,13 +6105,9 @@ static ash_result ash__imp_clamp_targets(ash_sheet *s, ash__implicit *im, double
         im->clamp_cap = cap;
     }
     for (c = 0; c < s->nclamps; c++) {
-        const ash__clamp *cl = &s->clamps[c];
-        size_t i = ash__clamp_idx(g, cl);
+        size_t i = ash__clamp_idx(g, &s->clamps[c]);
         double p[3];
-        if (cl->path) {
-            cl->path(cl->user, t + h, p);
-            ash__note_garbage(s, p, 3, "the path of clamp or pin %d returned (%g, %g, %g) m at t = %g s", c, p[0], p[1], p[2], t + h);
-        } else for (m = 0; m < 3; m++) p[m] = cl->anchor[m];
+        ash__clamp_target(s, c, t, h, p);
         im->clamp[c].idx = i;
         im->clamp[c].dv[0] = (p[0] - a->x[i]) / h - a->vx[i];
         im->clamp[c].dv[1] = (p[1] - a->y[i]) / h - a->vy[i];
@@ -6528,7 +6782,9 @@ static ash_result ash__implicit_substep(ash_sheet *s, double t, double h)
         ash__batch bt;
         int full, n;
         double c0, t0 = ash__now(s);
-        ash_result r = ash__implicit_advance(s, t, h);
+        ash_result r;
+        if (s->wind) ash__wind_pass(s, &s->g.buf[s->cur], t);
+        r = ash__implicit_advance(s, t, h);
         if (r != ASH_OK) return r;
         n = s->level_start[ASH_MAX_LEVEL + 1];
         ash__advance_clamps(s, t, h);
@@ -6587,19 +6843,77 @@ static int ash__find_creases(ash_sheet *s, const int32_t *list, int n, int lmin)
 
 static double ash__now(const ash_sheet *s) { return s->desc.clock(s->desc.clock_user); }
 
+/* >>budget: desc.max_points and desc.step_budget. A batch that would not fit refines its
+   candidates in order of priority while room lasts and defers the rest (they stay coarse for
+   this sub-step and are tested again at their next one): candidates near a thin feature first
+   (they keep an obstacle from passing through), then the largest crease angle above its
+   tolerance, ties to the lower grid index. */
+
+static int ash__over_time(const ash_sheet *s)
+{
+    return s->desc.step_budget > 0 && ash__now(s) - s->step_t0 > s->desc.step_budget;
+}
+
+/* The budget cannot take every candidate: each refinement adds at most 8 points. */
+static int ash__budget_binds(const ash_sheet *s, int ncand)
+{
+    if (ash__over_time(s)) return 1;
+    return s->desc.max_points > 0 && (double)s->g.t_count + 8.0 * ncand > (double)s->desc.max_points;
+}
+
+static double ash__refine_priority(const ash_sheet *s, size_t idx)
+{
+    const ash__buf *b = &s->g.buf[s->cur ^ 1];
+    int lev = s->g.level[idx];
+    if (!ash__creased(s, b, idx, lev)) return HUGE_VAL; /* a feature candidate */
+    return ash__crease_angle(s, b, idx, lev) - ash__level_tolerance(s, s->desc.split_angle, lev);
+}
+
+static ash_result ash__refine_within_budget(ash_sheet *s, ash__batch *bt)
+{
+    int n = bt->ncand;
+    while (n > 0 && !ash__over_time(s) && (s->desc.max_points == 0 || s->g.t_count + 8 <= s->desc.max_points)) {
+        int k, best = 0;
+        double pb = ash__refine_priority(s, (size_t)s->g.work[0]);
+        size_t idx;
+        ash_result r;
+        for (k = 1; k < n; k++) {
+            double pk = ash__refine_priority(s, (size_t)s->g.work[k]);
+            if (pk > pb || (pk == pb && s->g.work[k] < s->g.work[best])) { pb = pk; best = k; }
+        }
+        idx = (size_t)s->g.work[best];
+        s->g.work[best] = s->g.work[--n];
+        r = ash__refine_node(s, bt, &idx);
+        if (r != ASH_OK) return r;
+    }
+    s->stats.deferred += n;
+    if (n > 0) s->stats.budget_bound = 1;
+    return ASH_OK;
+}
+
 /* Refines the candidates in g.work (Section 4.2, steps 1-3): the set to re-run is left in
    g.work2. Returns 1 in *full when the whole sub-step must be re-run. */
 static ash_result ash__refine_batch(ash_sheet *s, ash__batch *bt, int *full)
 {
     int k, old_finest = s->finest;
+    int64_t refined = s->stats.refinements;
     ash_result r = ASH_OK;
     if (s->desc.rule == ASH_RULE_CONSISTENT) ash__save_masses(s);
     bt->nrerun = 0;
-    for (k = 0; k < bt->ncand && r == ASH_OK; k++) {
-        size_t idx = (size_t)s->g.work[k];
-        r = ash__refine_node(s, bt, &idx);
+    if (ash__budget_binds(s, bt->ncand)) {
+        r = ash__refine_within_budget(s, bt);
+    } else {
+        for (k = 0; k < bt->ncand && r == ASH_OK; k++) {
+            size_t idx = (size_t)s->g.work[k];
+            r = ash__refine_node(s, bt, &idx);
+        }
     }
     for (k = 0; k < bt->nrerun; k++) s->g.mark[s->g.work2[k]] = 0;
+    if (r == ASH_OK && s->stats.refinements == refined) { /* the budget took them all: nothing to re-run */
+        ash__rebuild_lists(s);
+        *full = 0;
+        return ASH_OK;
+    }
     ash__rebuild_lists(s);
     if (r != ASH_OK) return r;
     ash__compute_masses(s);
@@ -6629,6 +6943,7 @@ static ash_result ash__substep(ash_sheet *s, int64_t tau, double t0)
         g = &s->g;
         list = g->active;
         n = s->level_start[ASH_MAX_LEVEL + 1];
+        if (s->wind && lmin == 0) ash__wind_pass(s, &g->buf[s->cur], t);
         ash__advance(s, list, n, lmin, tau, h, t, dtf);
         ash__advance_clamps(s, t, dtf);
         c0 = ash__now(s);
@@ -6695,6 +7010,8 @@ static void ash__begin_stats(ash_sheet *s)
     s->stats.collision_tests = s->stats.contacts = 0;
     s->stats.coarsenings = s->stats.thrash_cycles = 0;
     s->stats.coarsen_energy = s->stats.coarsen_move = 0;
+    s->stats.deferred = 0;
+    s->stats.budget_bound = 0;
 }
 
 static void ash__end_stats(ash_sheet *s, double t0)
@@ -6706,6 +7023,7 @@ static void ash__end_stats(ash_sheet *s, double t0)
     if (st->step.dynamics < 0) st->step.dynamics = 0;
     st->sum.coarsening += st->step.coarsening;
     st->coarsenings_sum += st->coarsenings;
+    st->deferred_sum += st->deferred;
     st->thrash_cycles_sum += st->thrash_cycles;
     st->coarsen_energy_sum += st->coarsen_energy;
     if (st->coarsen_move > st->coarsen_move_max) st->coarsen_move_max = st->coarsen_move;
@@ -6749,7 +7067,7 @@ ASHDEF ash_result ash_step(ash_sheet *s)
     ash_result r;
     if (!s) return ASH_ERR_NULL;
     ash__clear_error(s);
-    t0 = ash__now(s);
+    t0 = s->step_t0 = ash__now(s);
     r = ash__snapshot(s);
     if (r != ASH_OK) return ash__fail(s, r, "ash_step: no memory for the rollback snapshot");
     s->garbage[0] = 0;
@@ -6848,6 +7166,14 @@ static const ash_desc_field ash__desc_fields[] = {
                "bending rigidity per unit width B (THE MODEL, Bending); 0: none, the paper's membrane"),
     ASH__FIELD(drag, REAL, 0, 0, ASH__INF, 0, 1e6, "1/s", 0, 0, 0, NULL, "sheet", "drag",
                "air drag per unit mass: force -drag m v"),
+    ASH__FIELD(air_density, REAL, 0, 0, ASH__INF, 0, 1e4, "kg/m^3", 1.2, 0, 0, NULL, "sheet", "air_density",
+               "density of the air the wind's drag and lift act through"),
+    ASH__FIELD(wind, VEC3, 0, -ASH__INF, ASH__INF, -1e3, 1e3, "m/s", 0, 0, 0, NULL, "sheet", "wind",
+               "wind velocity (desc.wind_fn replaces it)"),
+    ASH__FIELD(wind_drag, REAL, 0, 0, ASH__INF, 0, 100, "", 0, 0, 0, NULL, "sheet", "wind_drag",
+               "C_d: pressure drag coefficient of the surface's triangles (THE MODEL, Wind)"),
+    ASH__FIELD(wind_lift, REAL, 0, 0, ASH__INF, 0, 100, "", 0, 0, 0, NULL, "sheet", "wind_lift",
+               "C_l: lift coefficient of the surface's triangles"),
     ASH__FIELD(time_step, REAL, ASH_FIELD_LO_OPEN, 0, ASH__INF, 0, 1e3, "s", 1.0 / 60.0, 0, 0, NULL, "solver", "time_step",
                "one step T"),
     ASH__FIELD(substeps, INT, 0, 0, 1000000, 0, 1000000, "", 0, 0, 0, NULL, "solver", "substeps",
@@ -6881,7 +7207,11 @@ static const ash_desc_field ash__desc_fields[] = {
     ASH__FIELD(check_stability, BOOL, 0, -ASH__INF, ASH__INF, 0, 1, "", 1, 0, 0, NULL, "solver", "check_stability",
                "refuse a sub-step above the explicit stability bound"),
     ASH__FIELD(thickness, REAL, 0, 0, ASH__INF, 0, 1e3, "m", 0.005, 0, 0, NULL, "sheet", "thickness",
-               "collision radius of a point")
+               "collision radius of a point"),
+    ASH__FIELD(max_points, INT, 0, 0, 1e9, 0, 1e9, "", 0, 0, 0, NULL, "adaptivity", "max_points",
+               "budget: refinement waits past this many active points; 0: no cap, else >= the start level's points"),
+    ASH__FIELD(step_budget, REAL, 0, 0, ASH__INF, 0, 1e6, "s", 0, 0, 0, NULL, "adaptivity", "step_budget",
+               "budget: refinement waits once a step has run this long (desc.clock); 0: none")
 };
 enum { ASH__DESC_FIELDS = (int)(sizeof ash__desc_fields / sizeof ash__desc_fields[0]) };
 
@@ -7047,6 +7377,12 @@ static ash_result ash__check_across(const ash_desc *d, char *msg, size_t cap)
                         d->split_angle, d->unsplit_angle);
     if (!d->allocator.alloc != !d->allocator.free)
         return ash__say(msg, cap, ASH_ERR_NULL, "desc.allocator: alloc and free must both be set or both be NULL");
+    if (d->max_points > 0) {
+        double start = ((double)(d->nx - 1) * ldexp(1.0, d->start_level) + 1) * ((double)(d->ny - 1) * ldexp(1.0, d->start_level) + 1);
+        if (d->max_points < start)
+            return ash__say(msg, cap, ASH_ERR_RANGE, "desc.max_points must be 0 or at least the %.0f points of the sheet at "
+                            "desc.start_level = %d (got %d)", start, d->start_level, d->max_points);
+    }
     if (ash__grid_geometry(d->nx, d->ny, d->max_level, &g) != ASH_OK)
         return ash__say(msg, cap, ASH_ERR_SIZE, "desc.max_level: a %d x %d sheet refined to level %d needs more than 2^31 grid nodes "
                         "(lower desc.max_level, desc.nx or desc.ny)", d->nx, d->ny, d->max_level);
@@ -7134,6 +7470,7 @@ ASHDEF ash_result ash_create(const ash_desc *desc, ash_sheet **out)
     s->hy = d.size_y / (d.ny - 1);
     s->particle_mass = d.mass / ((double)d.nx * d.ny);
     s->density = d.mass / (d.size_x * d.size_y);
+    s->wind = ash__has_wind(&d);
     room = d.initial_room < d.max_level ? d.initial_room : d.max_level;
     if (room < d.start_level) room = d.start_level;
     r = ash__grid_geometry(d.nx, d.ny, room, &s->g);
@@ -7217,6 +7554,14 @@ static int ash__find_clamp(const ash_sheet *s, int32_t fi, int32_t fj)
     return -1;
 }
 
+/* The clamp holding grid index idx, or -1. */
+static int ash__clamp_of(const ash_sheet *s, size_t idx)
+{
+    int i, j, sh = ASH_MAX_LEVEL - s->g.room;
+    ash__ij(&s->g, idx, &i, &j);
+    return ash__find_clamp(s, i << sh, j << sh);
+}
+
 /* Pins the active point at grid index idx (pinning again replaces the path). */
 static ash_result ash__pin_idx(ash_sheet *s, size_t idx, ash_path_fn path, void *user, const char *call)
 {
@@ -7240,6 +7585,8 @@ static ash_result ash__pin_idx(ash_sheet *s, size_t idx, ash_path_fn path, void 
     cl->fj = j << sh;
     cl->path = path;
     cl->user = user;
+    cl->body = -1;
+    cl->offset[0] = cl->offset[1] = cl->offset[2] = 0;
     cl->anchor[0] = g->buf[s->cur].x[idx];
     cl->anchor[1] = g->buf[s->cur].y[idx];
     cl->anchor[2] = g->buf[s->cur].z[idx];
@@ -7293,6 +7640,62 @@ ASHDEF ash_result ash_unpin(ash_sheet *s, int k)
     if (k < 0 || k >= s->level_start[ASH_MAX_LEVEL + 1])
         return ash__fail(s, ASH_ERR_RANGE, "ash_unpin: point %d is not active (0..%d)", k, s->level_start[ASH_MAX_LEVEL + 1] - 1);
     return ash__unpin_idx(s, (size_t)s->g.active[k], "ash_unpin");
+}
+
+ASHDEF ash_result ash_pin_to_body(ash_sheet *s, int k, int body, const double offset[3])
+{
+    const char *call = "ash_pin_to_body";
+    size_t idx;
+    double off[3];
+    ash_result r;
+    int c, m;
+    if (!s) return ASH_ERR_NULL;
+    ash__clear_error(s);
+    if (k < 0 || k >= s->level_start[ASH_MAX_LEVEL + 1])
+        return ash__fail(s, ASH_ERR_RANGE, "%s: point %d is not active (0..%d)", call, k, s->level_start[ASH_MAX_LEVEL + 1] - 1);
+    if (body < 0 || body >= s->nbodies) return ash__fail(s, ASH_ERR_RANGE, "%s: body %d is not a body (0..%d)", call, body, s->nbodies - 1);
+    if ((r = ash__check_finite_arg(s, call, "offset", offset, 3)) != ASH_OK) return r;
+    idx = (size_t)s->g.active[k];
+    if (offset) {
+        for (m = 0; m < 3; m++) off[m] = offset[m];
+    } else { /* where the point is now, in the body's frame */
+        const ash__body *b = &s->bodies[body];
+        const ash__buf *cur = &s->g.buf[s->cur];
+        double R[9], d[3];
+        d[0] = cur->x[idx] - b->a.pos[0]; d[1] = cur->y[idx] - b->a.pos[1]; d[2] = cur->z[idx] - b->a.pos[2];
+        ash__quat_to_R(b->a.q, R);
+        ash__mat_tvec(R, d, off);
+    }
+    if ((r = ash__pin_idx(s, idx, NULL, NULL, call)) != ASH_OK) return r;
+    c = ash__clamp_of(s, idx);
+    s->clamps[c].body = body;
+    for (m = 0; m < 3; m++) s->clamps[c].offset[m] = off[m];
+    return ASH_OK;
+}
+
+ASHDEF ash_result ash_find_point(const ash_sheet *s, double u, double v, int *k)
+{
+    const ash__grid *g;
+    double best = HUGE_VAL;
+    int q, n;
+    if (k) *k = -1;
+    if (!s) return ASH_ERR_NULL;
+    ash__clear_error((ash_sheet *)s);
+    if (!k) return ash__fail((ash_sheet *)s, ASH_ERR_NULL, "ash_find_point: k is NULL");
+    if (!(u >= 0 && u <= 1 && v >= 0 && v <= 1))
+        return ash__fail((ash_sheet *)s, ASH_ERR_RANGE, "ash_find_point: (u, v) = (%g, %g) is outside [0, 1] x [0, 1]", u, v);
+    g = &s->g;
+    n = s->level_start[ASH_MAX_LEVEL + 1];
+    for (q = 0; q < n; q++) { /* in material metres, so a long sheet's u and v weigh alike */
+        int i, j;
+        double du, dv, d2;
+        ash__ij(g, (size_t)g->active[q], &i, &j);
+        du = ((double)i / (double)(g->core_w - 1) - u) * s->desc.size_x;
+        dv = ((double)j / (double)(g->core_h - 1) - v) * s->desc.size_y;
+        d2 = du * du + dv * dv;
+        if (d2 < best) { best = d2; *k = q; }
+    }
+    return ASH_OK;
 }
 
 /* >>explicit refinement ---------------------------------------------------------------- */
@@ -7583,6 +7986,10 @@ ASHDEF uint64_t ash_state_hash(const ash_sheet *s)
         h = ash__fnv(h, &ij[0], sizeof(int));
         h = ash__fnv(h, &ij[1], sizeof(int));
         h = ash__fnv(h, s->clamps[c].anchor, sizeof s->clamps[c].anchor);
+        if (s->clamps[c].body >= 0) { /* only pins on bodies: the hashes of other pins stay */
+            h = ash__fnv(h, &s->clamps[c].body, sizeof(int));
+            h = ash__fnv(h, s->clamps[c].offset, sizeof s->clamps[c].offset);
+        }
     }
     for (c = 0; c < s->nbodies; c++) h = ash__fnv(h, &s->bodies[c].a, sizeof s->bodies[c].a);
     h = ash__fnv(h, &s->time, sizeof s->time);

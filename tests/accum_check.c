@@ -14,11 +14,10 @@ static void kc_path(void *user, double t, double pos[3])
     pos[0] = 0.1 * sin(9.0 * t); pos[1] = 1.0; pos[2] = 0.05 * t;
 }
 
-static void kc_force(void *user, double u, double v, double m, const double *pos, const double *vel,
-                     double t, double *f)
+static void kc_force(void *user, const ash_force_point *p, double *f)
 {
-    (void)user; (void)pos; (void)vel;
-    f[0] = m * 2.0 * sin(7.0 * t + 5.0 * u); f[1] = 0.0; f[2] = m * 3.0 * cos(4.0 * t + 3.0 * v);
+    (void)user;
+    f[0] = p->mass * 2.0 * sin(7.0 * p->t + 5.0 * p->u); f[1] = 0.0; f[2] = p->mass * 3.0 * cos(4.0 * p->t + 3.0 * p->v);
 }
 
 /* scene 0: uneven adaptive sheet (two refined patches, refinement on, clamps, one on a path,

@@ -286,12 +286,11 @@ static void every_body_and_shape_member_is_checked(void)
    and a message naming the callback, the sheet is rolled back (its hash unchanged), and the
    next step, with the callback well again, runs. */
 typedef struct garbage { int on; double value; } garbage;
-static void garbage_force(void *user, double u, double v, double m, const double p[3], const double w[3], double t, double f[3])
+static void garbage_force(void *user, const ash_force_point *p, double f[3])
 {
     const garbage *g = (const garbage *)user;
-    (void)m; (void)p; (void)w; (void)t;
     f[0] = f[1] = 0;
-    f[2] = g->on && u > 0.4 && v > 0.6 ? g->value : 0.001;
+    f[2] = g->on && p->u > 0.4 && p->v > 0.6 ? g->value : 0.001;
 }
 static void garbage_path(void *user, double t, double p[3])
 {
