@@ -118,8 +118,26 @@
      stays bounded where every element is inside its own level's bound, and a step costs each
      spring its own rate, sum over levels of springs at l x 2^l, not the finest rate for all.
 
+     Wind (desc.wind_drag, desc.wind_lift > 0; section >>wind). Air of density air_density
+     moving at desc.wind (or desc.wind_fn(t, x) for gusts) pushes each triangle of the surface
+     (each leaf cell cut along both diagonals) with pressure drag along its normal,
+     rho C_d A |u| (u.n) / 2, and lift across the flow, u the wind relative to the triangle; the
+     force goes to the corners by area, as mass does, so a sheet in wind behaves the same at
+     every refinement. In still air the same terms are quadratic air resistance. It is
+     evaluated once per level-0 sub-step (implicit: per step) and is in the stability bound at
+     |desc.wind| (not at the gusts' speed).
+
      Pins. ash_clamp holds a level-0 mass; ash_pin holds any active point (by its index in
-     ash_get_view) where it is or on a path. Coarsening never removes a pinned point.
+     ash_get_view, or found by (u, v) with ash_find_point) where it is or on a path;
+     ash_pin_to_body attaches one to a body at an offset. Coarsening never removes a pinned
+     point.
+
+     Budget (desc.max_points, desc.step_budget). A game bounds a step's cost: past the cap on
+     active points, or once the step has run step_budget seconds, the split candidates wait
+     (thin-feature candidates first, then the largest crease above its tolerance, while room
+     lasts) and the step's coarsening removes calm patches after one calm step instead of
+     coarsen_steps; ash_stats.deferred and budget_bound say when it happened. A time budget
+     depends on the machine's speed, so its runs are not reproducible; a point cap is.
 
      Split condition (Section 3.1). At a mass at level l, for each pair of opposite springs
      (left/right, down/up, both diagonal pairs) the angle by which they deviate from a straight
@@ -233,20 +251,22 @@
      1. ash__snapshot [>>rollback]: the active points, their state and the bodies' poses, so
         that a failure puts the sheet back exactly.
      2. The integrator's steps. Implicit Euler: ash__implicit_step [>>implicit driver],
-        `substeps` coupled steps, each followed by clamps, collisions and the split test on
-        every point, a refinement re-running it. The explicit integrators: sub-steps as long as
-        the finest active level's (tau counts ticks of max_level), each by ash__substep:
+        `substeps` coupled steps, each after the wind's pass and followed by clamps,
+        collisions and the split test on every point, a refinement re-running it. The
+        explicit integrators: sub-steps as long as the finest active level's (tau counts ticks
+        of max_level), each by ash__substep:
+          0. at a level-0 sub-step, with wind, ash__wind_pass [>>wind]: each mass's share;
           a. ash__advance [>>integrate]: the forces of every mass due at tau (the paper's rule:
              its level's springs [>>forces]; the consistent rule: the leaf springs, every mass
              at every sub-step [>>springs], or under symplectic Euler the springs and bending
              pairs due at tau [>>multirate]; bending [>>bending]) and ash__point_update into
              the other buffer;
-          b. ash__advance_clamps: clamped masses onto their paths;
+          b. ash__advance_clamps: clamped masses onto their paths or bodies;
           c. ash__collide [>>collide]: bodies to the end of the sub-step, then points and thin
              features against them;
           d. ash__find_creases [>>step]: the split test (ash__creased [>>refine]) on the due
              masses, and feature refinement's candidates;
-          e. ash__refine_batch: refines them (ash__refine_node, regenerating the grid when it
+          e. ash__refine_batch: refines them (within the budget [>>budget]; ash__refine_node, regenerating the grid when it
              needs room [>>refine]; masses re-lumped [>>mass]); then the back-up: a to d again
              for the crease points, their neighbours and the new masses, or for the whole
              sub-step when the finest level changed, under the consistent rule, or with a
@@ -268,8 +288,10 @@
      real members are two more (ash_body_member_at, ash_shape_member_at). Each call that can
      fail clears the message first. A user callback (desc.force, a clamp's or pin's path, a
      body's path) that returns NaN or infinity makes ash_step return NOT_FINITE naming it, the
-     step rolled back. Callbacks run inside ash_step: they may read the state at the start of
-     the sub-step through ash_get_view, and must not call anything that changes the sheet.
+     step rolled back. Callbacks run inside ash_step and may call the queries that take a
+     const sheet (ash_get_view, ash_view_uv, ash_sample, ash_time, ash_get_desc, ash_get_body,
+     ash_find_point, ...; during a sub-step they read the state at its start), never a call
+     that changes the sheet (ash_step, ash_set_*, ash_pin*, ash_refine_region, ...).
 
    BODIES  ash_add_body (static, kinematic along a path, or dynamic), ash_set_body_pose (the host
      moves it between steps), ash_remove_body; ash_get_body_contacts and the view's contact
@@ -447,8 +469,8 @@ typedef struct ash_desc {
 /* The value fields of ash_desc as data: one table inside the library describes each (its
    type, range, unit, default, a line of documentation and its scene-file key) and makes
    ash_desc_default, ash_desc_check, the scene files' [sheet], [solver] and [adaptivity] keys
-   (tools/ash_scene.h) and their reference (ash_run --keys). The hooks (force, allocator, log,
-   clock and their user pointers) are not in it. */
+   (tools/ash_scene.h) and their reference (ash_run --keys). The hooks (force, wind_fn,
+   allocator, log, clock and their user pointers) are not in it. */
 typedef enum ash_field_type {
     ASH_FIELD_INT,  /* int */
     ASH_FIELD_BOOL, /* int: 0 off, anything else on */

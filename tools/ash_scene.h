@@ -44,14 +44,16 @@
 
      [scene]      name (the file's base name), description
      [sheet]      required. These three sections hold the sheet's settings: each key but
-     [solver]     two is a field of ash_desc, and its type, unit, default, range and meaning
+     [solver]     four is a field of ash_desc, and its type, unit, default, range and meaning
      [adaptivity] come from the library's table of desc fields (ash_desc_field_at), so they
                   are written down once: `ash_run --keys` prints them (examples/README-scenes.md
                   shows the same table). What scene files add to the desc: ny defaults to nx;
                   size ([sheet]): side lengths, one number for a square or two (1 m);
                   axis_u, axis_v need only be non-zero and not parallel (they are
                   normalised); feature_refinement ([adaptivity]): refine within this distance
-                  of thin obstacle features, 0 = off (0 m); and narrower ranges than the
+                  of thin obstacle features, 0 = off (0 m); gust, gust_period ([sheet]): the
+                  wind (desc.wind) varies by +-gust of itself, a front every gust_period
+                  seconds carried downwind at its speed (0, 1 s); and narrower ranges than the
                   library checks (nx, ny 2..4096, at most 2^30 grid nodes at max_level, finite
                   sizes). The library's own rules across fields (start_level <= max_level,
                   unsplit_angle < split_angle with coarsen on, the stability bound of the
@@ -266,6 +268,7 @@ typedef struct ashs_object {
 typedef struct ashs_sheet_cfg {
     double size[2];            /* [sheet] size: side lengths (one number for a square), m */
     double feature_refinement; /* [adaptivity] feature_refinement, m (ash_set_feature_refinement) */
+    double gust, gust_period;  /* [sheet] gust (fraction of the wind), gust_period (s): desc.wind_fn */
     int nx, max_level;         /* copies of desc.nx and desc.max_level for older readers */
 } ashs_sheet_cfg;
 
@@ -1107,6 +1110,8 @@ static const ashs__key ashs__scene_keys[] = {
    (ashs__desc_keys); these are the sections' own. */
 static const ashs__key ashs__sheet_keys[] = {
     ASHS__K("size", ASHS__VEC, ASHS__GT, 2, 1, ashs__cfg, size, 0, 1e6, "m", NULL),
+    ASHS__K("gust", ASHS__REAL, 0, 1, 1, ashs__cfg, gust, 0, 1, "", NULL),
+    ASHS__K("gust_period", ASHS__REAL, ASHS__GT, 1, 1, ashs__cfg, gust_period, 0, 1e6, "s", NULL),
     ASHS__END};
 
 static const ashs__key ashs__solver_keys[] = {ASHS__END};
@@ -1118,6 +1123,8 @@ static const ashs__key ashs__adapt_keys[] = {
 /* The reference of those own keys (ashs_key_reference_line): default and doc. */
 static const char *const ashs__own_key_docs[][3] = {
     {"size", "1", "side lengths size_x, size_y: one number for a square, or two"},
+    {"gust", "0", "gusts: the wind's speed varies by this fraction of itself, a front moving downwind at it (desc.wind_fn)"},
+    {"gust_period", "1", "seconds from one gust to the next"},
     {"feature_refinement", "0", "refine leaf cells within this distance of thin obstacle features; 0: off"},
 };
 
@@ -1312,6 +1319,8 @@ static void ashs__scene_defaults(ashs_scene *sc)
     sc->desc = ash_desc_default();
     sc->cfg.size[0] = sc->desc.size_x; sc->cfg.size[1] = sc->desc.size_y;
     sc->cfg.feature_refinement = 0;
+    sc->cfg.gust = 0;
+    sc->cfg.gust_period = 1;
     sc->camera.up[2] = 1; sc->camera.fov = 40; sc->camera.near_z = 0.05; sc->camera.far_z = 50;
     sc->run.frame_every = 10; sc->run.outputs = ASHS_OUT_CSV;
     sc->render.width = 800; sc->render.height = 600; sc->render.samples = 4;
@@ -2929,6 +2938,19 @@ static ashs_result ashs__build_parts(ashs_world *w)
     return r;
 }
 
+/* [sheet] gust: desc.wind scaled by 1 + gust sin(2 pi (t - s / |wind|) / gust_period), s the
+   distance downwind: a train of gust fronts carried by the mean wind. */
+static void ashs__gust_wind(void *user, double t, const double pos[3], double w[3])
+{
+    const ashs_scene *sc = (const ashs_scene *)user;
+    const double *m = sc->desc.wind;
+    double speed = sqrt(m[0] * m[0] + m[1] * m[1] + m[2] * m[2]), s = 0, f;
+    int k;
+    if (speed > 0) s = (pos[0] * m[0] + pos[1] * m[1] + pos[2] * m[2]) / speed;
+    f = 1 + sc->cfg.gust * sin(2 * 3.14159265358979323846 * (t - (speed > 0 ? s / speed : 0)) / sc->cfg.gust_period);
+    for (k = 0; k < 3; k++) w[k] = m[k] * f;
+}
+
 ASHSDEF ashs_result ashs_build(const ashs_scene *sc, const ashs_build_opts *opts, ashs_world *w)
 {
     ash_desc d;
@@ -2941,6 +2963,7 @@ ASHSDEF ashs_result ashs_build(const ashs_scene *sc, const ashs_build_opts *opts
     w->scene = sc;
     d = sc->desc;
     if (opts) { d.clock = opts->clock; d.clock_user = opts->clock_user; d.log = opts->log; d.log_user = opts->log_user; }
+    if (sc->cfg.gust > 0) { d.wind_fn = ashs__gust_wind; d.wind_user = (void *)sc; }
     w->mover_cap = ashs__count_movers(sc);
     w->movers = (ashs__mover *)ASHS_MALLOC(sizeof(ashs__mover) * (size_t)(w->mover_cap + 1));
     w->body_of_object = (int *)ASHS_MALLOC(sizeof(int) * (size_t)(sc->object_count + 1));

@@ -17,6 +17,8 @@
    fig8_poles_cloth_sequence.png   the same figures with the recommended cloth
                            (examples/cup_cloth.ini, poles_cloth.ini; --only cloth), plus
                            cup_cloth_stats.csv and poles_cloth_stats.csv; no animations
+   flag.png, flag_map.png  beyond the paper: a flag on its pole in gusty wind (examples/flag.ini,
+                           with --only cloth), plus flag_stats.csv
    README.md               what each file shows, the model it was made with (read from the
                            scene's desc) and the measured times
 
@@ -51,7 +53,7 @@ typedef struct figure_scene {
     const char *file, *name;        /* scene file in examples/; the run's name (NAME_stats.csv, NAME.mp4) */
     int still_bit, sequence_bit, video_bit;
     const char *still, *map, *sequence; /* image names (sequence NULL: none) */
-    int figure;                     /* README: the paper's figure of the still (a sequence is Figure 8) */
+    int figure;                     /* README: the paper's figure of the still (a sequence is Figure 8); 0: none */
     const char *shows;              /* README: what the still shows */
 } figure_scene;
 
@@ -64,6 +66,8 @@ static const figure_scene figure_scenes[] = {
      "the sheet dropped on the coffee cup (a ring of box slabs, a base and a square-section handle, on a table)"},
     {"poles_cloth.ini", "poles_cloth", CLOTH, CLOTH, 0, "fig7a_poles_cloth.png", "fig7b_poles_cloth_map.png",
      "fig8_poles_cloth_sequence.png", 7, "the sheet dropped over four poles"},
+    {"flag.ini", "flag", CLOTH, 0, 0, "flag.png", "flag_map.png", NULL, 0,
+     "a flag on its pole in gusty wind (aerodynamics, a budget of 1,500 points)"},
 };
 enum { FIGURE_SCENES = sizeof figure_scenes / sizeof figure_scenes[0], LOGS = 1 + FIGURE_SCENES };
 
@@ -432,11 +436,18 @@ static void readme_figure5(FILE *f, const scene_log *lg)
 static void readme_figure_scene(FILE *f, const figure_scene *fs, const scene_log *lg)
 {
     int at[SEQ_FRAMES], k;
-    if (fs->sequence) fprintf(f, "### Figures %d and 8: %s\n\n", fs->figure, lg->model);
-    else fprintf(f, "### Figure %d: %s\n\n", fs->figure, lg->model);
-    readme_model(f, lg);
-    fprintf(f, "- `%s` - Figure %da: %s, after %d steps.\n", fs->still, fs->figure, fs->shows, lg->steps);
-    fprintf(f, "- `%s` - Figure %db: its refinement map: the parameter square coloured by level, springs drawn.\n", fs->map, fs->figure);
+    if (!fs->figure) {
+        fprintf(f, "### Beyond the paper: %s\n\n", lg->model);
+        readme_model(f, lg);
+        fprintf(f, "- `%s` - %s, after %d steps.\n", fs->still, fs->shows, lg->steps);
+        fprintf(f, "- `%s` - its refinement map: the parameter square coloured by level, springs drawn.\n", fs->map);
+    } else {
+        if (fs->sequence) fprintf(f, "### Figures %d and 8: %s\n\n", fs->figure, lg->model);
+        else fprintf(f, "### Figure %d: %s\n\n", fs->figure, lg->model);
+        readme_model(f, lg);
+        fprintf(f, "- `%s` - Figure %da: %s, after %d steps.\n", fs->still, fs->figure, fs->shows, lg->steps);
+        fprintf(f, "- `%s` - Figure %db: its refinement map: the parameter square coloured by level, springs drawn.\n", fs->map, fs->figure);
+    }
     if (fs->sequence) {
         sequence_steps(lg->steps, at);
         fprintf(f, "- `%s` - Figure 8: six frames of this run, at", fs->sequence);
