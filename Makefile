@@ -73,7 +73,11 @@ $(BUILD)/accum_nosimd: tests/accum_check.c adaptive_sheet.h | $(BUILD)
 $(BUILD)/embed_example: examples/embed.c adaptive_sheet.h | $(BUILD)
 	$(CC) $(CFLAGS) $< -o $@ $(LDLIBS)
 
-check-build: $(BUILD)/cpp_check $(BUILD)/cpp_implicit_check $(BUILD)/run_implicit_cg $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/accum_nosimd $(BUILD)/embed_example $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/fuzz_scene_replay $(BUILD)/fuzz_obj_replay $(DET_BINS) $(BUILD)/bench $(BUILD)/real_float $(BUILD)/scene_test $(BUILD)/ash_run $(BUILD)/figures $(BUILD)/bench_coarsen $(BUILD)/bench_limits $(BUILD)/fold_levels
+# The C++ game loop: three sheets, a moving character, caller-owned buffers, budgets.
+$(BUILD)/game_loop: examples/game_loop.cpp adaptive_sheet.h | $(BUILD)
+	$(CXX) $(CXXFLAGS) $< -o $@ $(LDLIBS)
+
+check-build: $(BUILD)/cpp_check $(BUILD)/cpp_implicit_check $(BUILD)/run_implicit_cg $(BUILD)/accum_0 $(BUILD)/accum_1 $(BUILD)/accum_2 $(BUILD)/accum_3 $(BUILD)/accum_nosimd $(BUILD)/embed_example $(BUILD)/game_loop $(BUILD)/render_test $(BUILD)/render_cpp_check $(BUILD)/run_tests_san $(BUILD)/fuzz_api_replay $(BUILD)/fuzz_scene_replay $(BUILD)/fuzz_obj_replay $(DET_BINS) $(BUILD)/bench $(BUILD)/real_float $(BUILD)/scene_test $(BUILD)/ash_run $(BUILD)/figures $(BUILD)/bench_coarsen $(BUILD)/bench_limits $(BUILD)/fold_levels
 
 test: deps
 	@$(MAKE) --no-print-directory -j$$(nproc 2>/dev/null || echo 2) check-build $(BUILD)/run_tests

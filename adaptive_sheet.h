@@ -2442,6 +2442,7 @@ static void ash__clear_undo(ash_sheet *s)
 /* Points where a refinement's cost is recorded for the caller's re-run set. */
 typedef struct ash__batch {
     int ncand, nrerun; /* candidates live in g.work, the re-run set in g.work2 */
+    int refined;       /* refinements the batch made (0: the budget deferred every candidate) */
 } ash__batch;
 
 static void ash__add_rerun(ash_sheet *s, ash__batch *bt, size_t idx)
@@ -6823,6 +6824,7 @@ static ash_result ash__implicit_substep(ash_sheet *s, double t, double h)
         r = ash__refine_batch(s, &bt, &full);
         s->stats.step.refinement += ash__now(s) - c0;
         if (r != ASH_OK) return ash__imp_why(s, r, "refinement failed (%s)", ash_result_string(r));
+        if (!bt.refined) return ASH_OK; /* the budget deferred every candidate */
         if (s->implicit->track_energy) s->implicit->refine_energy += ash__imp_energy(s);
         s->stats.backups++;
         redo = 1;
@@ -6931,7 +6933,8 @@ static ash_result ash__refine_batch(ash_sheet *s, ash__batch *bt, int *full)
         }
     }
     for (k = 0; k < bt->nrerun; k++) s->g.mark[s->g.work2[k]] = 0;
-    if (r == ASH_OK && s->stats.refinements == refined) { /* the budget took them all: nothing to re-run */
+    bt->refined = (int)(s->stats.refinements - refined);
+    if (r == ASH_OK && bt->refined == 0) { /* the budget deferred them all: nothing changed */
         ash__rebuild_lists(s);
         *full = 0;
         return ASH_OK;
@@ -6980,6 +6983,7 @@ static ash_result ash__substep(ash_sheet *s, int64_t tau, double t0)
             r1 = ash__now(s);
             s->stats.step.refinement += r1 - r0;
             if (r != ASH_OK) return r;
+            if (!bt.refined) return ASH_OK; /* the sub-step stands as it was collided */
             if (full) break;
             /* Section 4.2 step 4: re-run the sub-step for the crease points, their neighbours
                and the new masses, from the state at the start of the sub-step */

@@ -29,6 +29,7 @@ if command -v clang-14 >/dev/null 2>&1; then
 fi
 check "make install: headers and .pc files; C, C++, renderer and CCD/CHOLMOD programs built through pkg-config alone" bash tests/check_install.sh "$B"
 check "README embedding example" "$B/embed_example"
+check "C++ game loop: three sheets, a moving character, caller-owned buffers, budgets" "$B/game_loop"
 check "cppcheck on the core implementation: no findings" bash tests/cppcheck.sh
 check "make bench, tiny run (every section; CSV, report and, with gnuplot, the plots)" bash -c "$B/bench --tiny --out $B/bench-tiny && test -s $B/bench-tiny/results.csv && test -s $B/bench-tiny/runs.csv && for s in Throughput 'Table 1' 'Speed against error' 'Resolution consistency' 'Peer scenes' 'Speed-up at equal error'; do grep -q \"## \$s\" $B/bench-tiny/report.md || exit 1; done && { ! command -v gnuplot >/dev/null || test -s $B/bench-tiny/sweep_cup.png; }"
 count_runner "unit and physics tests" "$B/run_tests"

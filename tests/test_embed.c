@@ -375,8 +375,9 @@ static void pins_on_a_host_body_follow_it(void)
     }
 }
 
-/* A 10 x 10 cloth dropped on a ball, n steps; returns the most active points seen. */
-static int drape(ash_desc d, int steps, ash_stats *st, int *bound_steps)
+/* A 10 x 10 cloth dropped on a ball, n steps; returns the most active points seen, and in
+   *rest the height of the sheet's centre at the end (the ball's top is at 0.25 m). */
+static int drape(ash_desc d, int steps, ash_stats *st, int *bound_steps, double *rest)
 {
     ash_body_desc bd = ash_body_desc_default();
     ash_shape ball;
@@ -397,6 +398,11 @@ static int drape(ash_desc d, int steps, ash_stats *st, int *bound_steps)
         *bound_steps += now.budget_bound;
     }
     *st = ash_get_stats(s);
+    {
+        double c[3];
+        ash_sample(s, 0.5, 0.5, c, NULL);
+        *rest = ash_max_penetration(s) > d.thickness ? -1.0 : c[2];
+    }
     ash_destroy(s);
     return most;
 }
@@ -408,29 +414,38 @@ static double tick_clock(void *user)
 }
 
 /* The budget: with desc.max_points the drape never has more active points than the cap (it
-   has 3x more without), the stats count what waited; a time budget on a clock that runs
-   fast defers every refinement; a cap below the level-0 sheet is refused by name. */
+   has 14x more without) and still rests on the ball, the stats count what waited, under the
+   three integrators; a time budget on a clock that runs fast defers every refinement; a cap
+   below the level-0 sheet is refused by name. */
 static void budget_caps_points_and_time(void)
 {
     ash_desc d = ash_desc_default();
     ash_stats st;
     char msg[256];
-    int free_most, capped_most, bound, bound_free;
-    double fake = 0;
-    free_most = drape(d, 40, &st, &bound_free);
-    ENSURE(free_most > 0 && st.deferred_sum == 0 && bound_free == 0);
-    d.max_points = 250;
-    capped_most = drape(d, 40, &st, &bound);
-    test_note("drape on a ball, 40 steps: %d points at most uncapped; with max_points 250: %d at most, %lld candidates "
-              "deferred, the budget bound in %d steps", free_most, capped_most, (long long)st.deferred_sum, bound);
+    int free_most, capped_most, bound, bound_free, integ;
+    double fake = 0, rest;
+    free_most = drape(d, 25, &st, &bound_free, &rest);
+    ENSURE(free_most > 0 && st.deferred_sum == 0 && bound_free == 0 && rest > 0.25);
     ENSURE_MSG(free_most > 300, "the uncapped drape refines too little to test the cap (%d points)", free_most);
-    ENSURE_MSG(capped_most > 0 && capped_most <= 250, "the cap let %d points in", capped_most);
-    ENSURE(st.deferred_sum > 0 && bound > 0);
-    d.max_points = 0;
+    for (integ = 0; integ < ASH_INTEGRATOR_COUNT; integ++) {
+        d = ash_desc_default();
+        d.integrator = (ash_integrator)integ;
+        if (integ == ASH_EXPLICIT_EULER) d.drag = 1;
+        if (integ == ASH_IMPLICIT_EULER) d.substeps = 4;
+        d.max_points = 250;
+        capped_most = drape(d, 25, &st, &bound, &rest);
+        test_note("drape on a ball, 25 steps, integrator %d: %d points at most uncapped (symplectic); with max_points 250: "
+                  "%d at most, %lld candidates deferred, the budget bound in %d steps, the centre at %.4f m (ball top 0.25 m)",
+                  integ, free_most, capped_most, (long long)st.deferred_sum, bound, rest);
+        ENSURE_MSG(capped_most > 0 && capped_most <= 250, "integrator %d: the cap let %d points in", integ, capped_most);
+        ENSURE(st.deferred_sum > 0 && bound > 0);
+        ENSURE_MSG(rest > 0.25, "integrator %d: with the cap the sheet went into or through the ball (centre at %g m)", integ, rest);
+    }
+    d = ash_desc_default();
     d.step_budget = 0.5;
     d.clock = tick_clock;
     d.clock_user = &fake;
-    capped_most = drape(d, 10, &st, &bound);
+    capped_most = drape(d, 10, &st, &bound, &rest);
     test_note("step_budget 0.5 s on a clock of 1 s per reading: %d points at most, %lld deferred", capped_most, (long long)st.deferred_sum);
     ENSURE(capped_most == 100 && st.deferred_sum > 0 && bound > 0);
     d = ash_desc_default();
