@@ -38,6 +38,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <math.h>
 #include <time.h>
 
 enum { FIG5 = 1, FIG6 = 2, FIG7 = 4, FIG8 = 8, ANIM = 16, CLOTH = 32, ALL = 63, SEQ_FRAMES = 6 };
@@ -78,7 +79,7 @@ typedef struct options {
 
 /* What one scene run produced, for the README. */
 typedef struct scene_log {
-    char name[64], file[ASHS_MAX_PATH], model[64], values[192]; /* model: its name; values: its settings */
+    char name[64], file[ASHS_MAX_PATH], model[64], values[320]; /* model: its name; values: its settings */
     int ran, steps, points, level;
     double seconds, cpu, sim_total, collision, dynamics, backup, refinement;
     int video_mp4, video_frames;
@@ -210,8 +211,13 @@ static void describe_model(const ash_desc *d, scene_log *lg)
     else snprintf(bending, sizeof bending, "bending = 0");
     snprintf(lg->model, sizeof lg->model, "%s",
              is_paper ? "the paper's model" : is_cloth ? "the recommended cloth" : "neither the paper's model nor the recommended cloth");
-    snprintf(lg->values, sizeof lg->values, "rule = %s, %s, %s%s Euler, %s", enum_name("rule", (int)d->rule), bending, enum_name("integrator", (int)d->integrator), multirate ? " multirate" : "",
-             !d->coarsen ? "no coarsening" : d->coarsen_in_contact ? "coarsening, in contact too" : "coarsening away from contact");
+    char extra[96] = "";
+    if (d->wind_drag > 0 || d->wind_lift > 0)
+        snprintf(extra, sizeof extra, ", wind %.3g m/s with C_d = %.3g, C_l = %.3g", sqrt(d->wind[0] * d->wind[0] + d->wind[1] * d->wind[1] + d->wind[2] * d->wind[2]),
+                 d->wind_drag, d->wind_lift);
+    if (d->max_points > 0) snprintf(extra + strlen(extra), sizeof extra - strlen(extra), ", at most %d points", d->max_points);
+    snprintf(lg->values, sizeof lg->values, "rule = %s, %s, %s%s Euler, %s%s", enum_name("rule", (int)d->rule), bending, enum_name("integrator", (int)d->integrator), multirate ? " multirate" : "",
+             !d->coarsen ? "no coarsening" : d->coarsen_in_contact ? "coarsening, in contact too" : "coarsening away from contact", extra);
 }
 
 /* What the README says of a scene this run did not make: its file, model and step count. */
