@@ -50,15 +50,6 @@ static void header(bench *b)
             BENCH_REPEAT_BELOW, b->repeats);
 }
 
-static void load_average(char *out, size_t n)
-{
-    FILE *f = fopen("/proc/loadavg", "r");
-    double a = 0, c = 0, d = 0;
-    snprintf(out, n, "unknown");
-    if (f && fscanf(f, "%lf %lf %lf", &a, &c, &d) == 3) snprintf(out, n, "%.2f %.2f %.2f", a, c, d);
-    if (f) fclose(f);
-}
-
 /* How loaded the machine was: why CPU time ranks the runs. */
 static void machine_load(bench *b)
 {
@@ -71,7 +62,7 @@ static void machine_load(bench *b)
         if (r->wall / r->cpu < lo) lo = r->wall / r->cpu;
         if (r->wall / r->cpu > hi) hi = r->wall / r->cpu;
     }
-    load_average(now, sizeof now);
+    bench_load_average(now, sizeof now);
     fprintf(b->md, "## The machine during this run\n\nLoad average (1, 5, 15 min) at the start %s, at the end %s. ", b->load_start, now);
     if (hi > 0) fprintf(b->md, "Wall / CPU time of the runs longer than 0.5 s CPU: %.2f to %.2f. ", lo, hi);
     fprintf(b->md, "Whole run: %.0f s wall.\n", bench_now() - b->t0);

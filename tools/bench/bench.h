@@ -1,11 +1,14 @@
 /* tools/bench: what the benchmark's translation units share.
    bench_sim.c is compiled once per accumulation type (ASH_ACCUM = 0..3, with ASH_STATIC and
    ASHS_STATIC), so each copy of the library is private to its file and only these plain-C
-   types cross between them. bench_kernel.c does the same for the throughput kernels. */
+   types cross between them. bench_kernel.c does the same for the throughput kernels.
+   A file that defines BENCH_LIBRARY_COPY before including this header gets its own static
+   copy of the library and the scene reader (the section at the end). */
 #ifndef ASH_BENCH_H
 #define ASH_BENCH_H
 
 #include <stdint.h>
+#include <stdio.h>
 
 #define BENCH_MAX_SETS 24
 #define BENCH_MAX_FRAMES 24  /* surface frames kept per run (see bench_frames) */
@@ -108,5 +111,33 @@ double bench_uniform_ns_1(int rule, int steps, int reps, double time_step, doubl
 double bench_uniform_ns_2(int rule, int steps, int reps, double time_step, double *evals_per_substep);
 double bench_uniform_ns_3(int rule, int steps, int reps, double time_step, double *evals_per_substep);
 double bench_room_ns_1(int room, int steps, int reps);
+
+/* The load average (1, 5, 15 min) as "a b c", or "unknown": the reports give it because the
+   machine is shared. Static inline so that bench_limits.c, which links nothing else of the
+   benchmark, can use it too. */
+static inline void bench_load_average(char *out, size_t n)
+{
+    FILE *f = fopen("/proc/loadavg", "r");
+    double a = 0, b = 0, c = 0;
+    snprintf(out, n, "unknown");
+    if (f && fscanf(f, "%lf %lf %lf", &a, &b, &c) == 3) snprintf(out, n, "%.2f %.2f %.2f", a, b, c);
+    if (f) fclose(f);
+}
+
+/* One static copy of the library and the scene reader for this translation unit, at its
+   ASH_ACCUM (bench_sim.c, and bench_peers.c's BENCH_PEERS_SIM objects): ASH_STATIC and
+   ASHS_STATIC keep each copy private, so one binary can link several. The copy leaves some
+   functions unused, hence the pragma. */
+#ifdef BENCH_LIBRARY_COPY
+#define ASH_STATIC
+#define ASHS_STATIC
+#if defined(__GNUC__)
+#pragma GCC diagnostic ignored "-Wunused-function"
+#endif
+#define ADAPTIVE_SHEET_IMPLEMENTATION
+#include "adaptive_sheet.h"
+#define ASHS_IMPLEMENTATION
+#include "tools/ash_scene.h"
+#endif
 
 #endif

@@ -96,13 +96,7 @@ int bench_open(bench *b)
     b->t0 = bench_now();
     cpu_name(b->cpu, sizeof b->cpu, &b->ncpu);
     git_commit(b->commit, sizeof b->commit);
-    {
-        FILE *f = fopen("/proc/loadavg", "r");
-        double x = 0, y = 0, z = 0;
-        snprintf(b->load_start, sizeof b->load_start, "unknown");
-        if (f && fscanf(f, "%lf %lf %lf", &x, &y, &z) == 3) snprintf(b->load_start, sizeof b->load_start, "%.2f %.2f %.2f", x, y, z);
-        if (f) fclose(f);
-    }
+    bench_load_average(b->load_start, sizeof b->load_start);
     b->gnuplot = system("command -v gnuplot >/dev/null 2>&1") == 0;
     fprintf(b->csv, "section,variant,case,metric,value\n");
     fprintf(b->runs_csv, "label,scene,kind,level,rule,integrator,accumulation,S,dS,max_level,steps,status,runs,wall_s,cpu_s,"

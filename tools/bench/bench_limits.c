@@ -65,6 +65,7 @@
 #include "adaptive_sheet.h"
 #define ASHS_IMPLEMENTATION
 #include "tools/ash_scene.h"
+#include "tools/bench/bench.h"
 #include <glob.h>
 #include <math.h>
 #include <stdio.h>
@@ -110,15 +111,6 @@ static double wall_now(void)
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-static void read_load(char *out, size_t n)
-{
-    FILE *f = fopen("/proc/loadavg", "r");
-    double a = 0, b = 0, c = 0;
-    snprintf(out, n, "unknown");
-    if (f && fscanf(f, "%lf %lf %lf", &a, &b, &c) == 3) snprintf(out, n, "%.2f %.2f %.2f", a, b, c);
-    if (f) fclose(f);
-}
-
 static void read_machine(machine *m)
 {
     FILE *f = fopen("/proc/cpuinfo", "r");
@@ -134,7 +126,7 @@ static void read_machine(machine *m)
             }
         fclose(f);
     }
-    read_load(m->load_start, sizeof m->load_start);
+    bench_load_average(m->load_start, sizeof m->load_start);
     copy_text(m->load_end, sizeof m->load_end, m->load_start);
     snprintf(m->commit, sizeof m->commit, "unknown");
     f = popen("git rev-parse --short=12 HEAD 2>/dev/null", "r");
@@ -154,6 +146,25 @@ static void write_machine(FILE *f, const machine *m)
     fprintf(f, "Machine: %s (%d logical CPUs), load average %s at the start, %s at the end; commit %s.\n"
                "Written by tools/bench/bench_limits.c (nice'd run; CPU times are the thread's own).\n\n",
             m->cpu, m->ncpu, m->load_start, m->load_end, m->commit);
+}
+
+/* OUT/NAME opened for writing, or NULL. */
+static FILE *open_out(const char *out, const char *name)
+{
+    char path[1100];
+    snprintf(path, sizeof path, "%s/%s", out, name);
+    return fopen(path, "w");
+}
+
+/* OUT/NAME opened for writing and headed by its title and the machine; NULL, said on stderr,
+   if it cannot be written (the CSV beside it is optional, the report is not). */
+static FILE *open_report(const char *out, const char *name, const char *title, const machine *m)
+{
+    FILE *f = open_out(out, name);
+    if (!f) { fprintf(stderr, "cannot write %s/%s\n", out, name); return NULL; }
+    fprintf(f, "# %s\n\n", title);
+    write_machine(f, m);
+    return f;
 }
 
 /* ---- the library's memory: an allocator hook that counts what it holds -------------------- */
@@ -589,11 +600,8 @@ static void write_tried(FILE *f, const sub_case *c, const horizon *h)
 
 static void write_substeps(const char *out, const machine *m, const sub_case *cases, int n, const opts *o, const char *skipped)
 {
-    char path[1100];
-    FILE *f;
+    FILE *f = open_out(out, "substeps.csv");
     int k, j, w;
-    snprintf(path, sizeof path, "%s/substeps.csv", out);
-    f = fopen(path, "w");
     if (f) {
         fprintf(f, "scene,rule,integrator,horizon_steps,auto,substeps,stable,failure,result,fail_step,gain_max_gL,speed_max_m_s,cpu_s,"
                    "from_short\n");
@@ -608,11 +616,8 @@ static void write_substeps(const char *out, const machine *m, const sub_case *ca
                 }
         fclose(f);
     }
-    snprintf(path, sizeof path, "%s/substeps.md", out);
-    f = fopen(path, "w");
-    if (!f) { fprintf(stderr, "cannot write %s\n", path); return; }
-    fprintf(f, "# Automatic sub-steps against the smallest stable count\n\n");
-    write_machine(f, m);
+    f = open_report(out, "substeps.md", "Automatic sub-steps against the smallest stable count", m);
+    if (!f) return;
     fprintf(f, "Automatic: `ash_get_desc(sheet).substeps` after `ashs_build` with `solver.substeps = 0` (level-0\n"
                "sub-steps per step), the scene otherwise as its file says. Smallest stable: with\n"
                "`solver.check_stability = false`, doubling from the automatic count until a count is stable,\n"
@@ -755,11 +760,8 @@ static void cost_case(cost_row *r)
 
 static void write_costs(const char *out, const machine *m, const cost_row *rows, int n)
 {
-    char path[1100];
-    FILE *f;
+    FILE *f = open_out(out, "costs.csv");
     int k;
-    snprintf(path, sizeof path, "%s/costs.csv", out);
-    f = fopen(path, "w");
     if (f) {
         fprintf(f, "scene,rule,integrator,substeps,steps,bodies,median_step_ms,total_cpu_s,steps_per_cpu_s,ns_per_spring,"
                    "ns_per_point_substep_collision,ns_per_collision_test,bytes_end,bytes_peak,points_end,points_peak,"
@@ -779,11 +781,8 @@ static void write_costs(const char *out, const machine *m, const cost_row *rows,
         }
         fclose(f);
     }
-    snprintf(path, sizeof path, "%s/costs.md", out);
-    f = fopen(path, "w");
-    if (!f) { fprintf(stderr, "cannot write %s\n", path); return; }
-    fprintf(f, "# Per-scene costs\n\n");
-    write_machine(f, m);
+    f = open_report(out, "costs.md", "Per-scene costs", m);
+    if (!f) return;
     fprintf(f, "Every example scene as its file says (rule, integrator, sub-steps: the automatic count where the file\n"
                "says 0), for its run.steps steps, one run each. Step CPU: thread CPU time of one `ash_step`, median\n"
                "over the steps; steps per CPU s: steps / total thread CPU of the steps. The sheet's phase times use\n"
@@ -898,7 +897,7 @@ int main(int argc, char **argv)
                 bad |= hs->smallest == 0;
             }
         }
-        read_load(m.load_end, sizeof m.load_end);
+        bench_load_average(m.load_end, sizeof m.load_end);
         write_substeps(o.out, &m, cases, n, &o, skipped);
     }
     if (!o.only || !strcmp(o.only, "costs")) {
@@ -911,7 +910,7 @@ int main(int argc, char **argv)
             cost_case(&rows[k]);
             if (rows[k].error[0]) printf("  %s\n", rows[k].error);
         }
-        read_load(m.load_end, sizeof m.load_end);
+        bench_load_average(m.load_end, sizeof m.load_end);
         write_costs(o.out, &m, rows, n);
     }
     printf("bench_limits: %.0f s wall\n", wall_now() - t0);

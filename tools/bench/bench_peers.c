@@ -54,15 +54,8 @@ typedef int (*bp_run_fn)(const bp_in *in, bp_out *out);
 
 #ifdef BENCH_PEERS_SIM
 /* ---- one static copy of the library per ASH_ACCUM ---- */
-#define ASH_STATIC
-#define ASHS_STATIC
-#if defined(__GNUC__)
-#pragma GCC diagnostic ignored "-Wunused-function"
-#endif
-#define ADAPTIVE_SHEET_IMPLEMENTATION
-#include "adaptive_sheet.h"
-#define ASHS_IMPLEMENTATION
-#include "tools/ash_scene.h"
+#define BENCH_LIBRARY_COPY
+#include "tools/bench/bench.h"
 
 #define BP_CAT2(a, b) a##b
 #define BP_CAT(a, b) BP_CAT2(a, b)

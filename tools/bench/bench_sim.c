@@ -3,15 +3,7 @@
    ASHS_STATIC (see tools/bench/bench.h), so one binary holds the library four times. Only
    ash_step is timed: sampling for errors and measures happens between steps. */
 #define _POSIX_C_SOURCE 200809L
-#define ASH_STATIC
-#define ASHS_STATIC
-#if defined(__GNUC__)
-#pragma GCC diagnostic ignored "-Wunused-function"
-#endif
-#define ADAPTIVE_SHEET_IMPLEMENTATION
-#include "adaptive_sheet.h"
-#define ASHS_IMPLEMENTATION
-#include "tools/ash_scene.h"
+#define BENCH_LIBRARY_COPY
 #include "tools/bench/bench.h"
 #include <math.h>
 #include <stdio.h>
