@@ -200,7 +200,7 @@ static ashs_scene *bp_load(const bp_in *in, bp_out *o)
     snprintf(subs, sizeof subs, "solver.substeps=%d", in->substeps);
     sets[0] = nx; sets[1] = ny; sets[2] = rule; sets[3] = integ; sets[4] = steps; sets[5] = subs;
     if (ashs_set_args(sc, sets, 6) != ASHS_OK) { bp_fail(o, "--set", ashs_last_error(sc)); ashs_free(sc); return NULL; }
-    if (sc->cfg.adaptive || sc->desc.adaptive) { bp_fail(o, "scene", "not a uniform grid (adaptivity.adaptive is on)"); ashs_free(sc); return NULL; }
+    if (sc->desc.adaptive) { bp_fail(o, "scene", "not a uniform grid (adaptivity.adaptive is on)"); ashs_free(sc); return NULL; }
     return sc;
 }
 
