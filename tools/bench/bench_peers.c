@@ -54,15 +54,8 @@ typedef int (*bp_run_fn)(const bp_in *in, bp_out *out);
 
 #ifdef BENCH_PEERS_SIM
 /* ---- one static copy of the library per ASH_ACCUM ---- */
-#define ASH_STATIC
-#define ASHS_STATIC
-#if defined(__GNUC__)
-#pragma GCC diagnostic ignored "-Wunused-function"
-#endif
-#define ADAPTIVE_SHEET_IMPLEMENTATION
-#include "adaptive_sheet.h"
-#define ASHS_IMPLEMENTATION
-#include "tools/ash_scene.h"
+#define BENCH_LIBRARY_COPY
+#include "tools/bench/bench.h"
 
 #define BP_CAT2(a, b) a##b
 #define BP_CAT(a, b) BP_CAT2(a, b)
@@ -207,7 +200,7 @@ static ashs_scene *bp_load(const bp_in *in, bp_out *o)
     snprintf(subs, sizeof subs, "solver.substeps=%d", in->substeps);
     sets[0] = nx; sets[1] = ny; sets[2] = rule; sets[3] = integ; sets[4] = steps; sets[5] = subs;
     if (ashs_set_args(sc, sets, 6) != ASHS_OK) { bp_fail(o, "--set", ashs_last_error(sc)); ashs_free(sc); return NULL; }
-    if (sc->cfg.adaptive || sc->desc.adaptive) { bp_fail(o, "scene", "not a uniform grid (adaptivity.adaptive is on)"); ashs_free(sc); return NULL; }
+    if (sc->desc.adaptive) { bp_fail(o, "scene", "not a uniform grid (adaptivity.adaptive is on)"); ashs_free(sc); return NULL; }
     return sc;
 }
 
