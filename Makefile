@@ -193,7 +193,7 @@ $(BUILD)/bench_coarsen: tools/bench/bench_coarsen.c adaptive_sheet.h tools/ash_s
 # Automatic sub-steps against the smallest stable count (bisection), and per-scene costs (ns per
 # spring, collision ns per point-sub-step, bytes per active point): tools/bench/bench_limits.c,
 # into bench-out/substeps.md and costs.md; one run's copies are in tools/bench/results/.
-$(BUILD)/bench_limits: tools/bench/bench_limits.c adaptive_sheet.h tools/ash_scene.h | $(BUILD)
+$(BUILD)/bench_limits: tools/bench/bench_limits.c tools/bench/bench.h adaptive_sheet.h tools/ash_scene.h | $(BUILD)
 	$(CC) $(CFLAGS) -DASH_USE_CCD $(BENCH_INIH_CFLAGS) $< -o $@ $(BENCH_INIH_LIBS) -lccd $(LDLIBS)
 
 # Where a scene refines, per level, against the points above their split angle at that time:

@@ -13,10 +13,10 @@ PEERS_SIM_OBJ     = $(BUILD)/bench_peers_sim_0.o $(BUILD)/bench_peers_sim_1.o
 # PEERS_ARGS="--repeats 1 --only hang --n 10,19" runs less (tools/bench/peers/run.sh --help).
 PEERS_ARGS ?=
 
-$(BUILD)/bench_peers_sim_%.o: tools/bench/bench_peers.c adaptive_sheet.h tools/ash_scene.h | $(BUILD)
+$(BUILD)/bench_peers_sim_%.o: tools/bench/bench_peers.c tools/bench/bench.h adaptive_sheet.h tools/ash_scene.h | $(BUILD)
 	$(CC) $(CFLAGS) -DBENCH_PEERS_SIM -DASH_ACCUM=$* $(PEERS_INIH_CFLAGS) -c $< -o $@
 
-$(BUILD)/bench_peers: tools/bench/bench_peers.c $(PEERS_SIM_OBJ) | $(BUILD)
+$(BUILD)/bench_peers: tools/bench/bench_peers.c tools/bench/bench.h $(PEERS_SIM_OBJ) | $(BUILD)
 	$(CC) $(CFLAGS) $< $(PEERS_SIM_OBJ) -o $@ $(PEERS_INIH_LIBS) $(LDLIBS)
 
 .PHONY: bench-peers
