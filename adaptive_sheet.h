@@ -1069,6 +1069,7 @@ typedef struct ash__spring { double rest, damping; int32_t a, b; uint8_t level, 
     X(ash__undo,   undo,       CORE,     1,  ASH__NO_FILL, 0) /* level changes of a call */ \
     X(int32_t,     leaf,       CORE,     3,  ASH__NO_FILL, 0) /* leaf cells (i, j, level) */ \
     X(float,       leaf_box,   CORE,     6,  ASH__NO_FILL, 0) /* their bounds this sub-step */ \
+    X(int32_t,     near_leaf,  CORE,     1,  ASH__NO_FILL, 0) /* the leaves given a box, in order */ \
     X(ash__spring, springs,    SPRING,   1,  ASH__NO_FILL, 0) /* consistent rule's springs */ \
     X(ash_real,    fx,         NODE,     1,  ASH__NO_FILL, 0) /* their scattered forces */ \
     X(ash_real,    fy,         NODE,     1,  ASH__NO_FILL, 0) \
@@ -1107,6 +1108,7 @@ typedef struct ash__grid {
     int32_t t_root, t_free, t_count, t_high; /* t_free: -1 or head of the free chain */
     size_t undo_cap;
     int nleaf, leaf_valid;   /* leaf: built on demand for feature tests */
+    int nnear;               /* near_leaf's count */
     int nsprings, springs_valid;
     int hash_dim[3];
     double hash_lo[3], hash_cell;
@@ -1143,6 +1145,8 @@ struct ash_sheet {
     struct ash__implicit *implicit; /* implicit solver state (>>implicit), NULL until used */
     int general_kernels;     /* 1: every force through the general gather (tests compare) */
     int wind;                /* the desc has aerodynamics (>>wind) */
+    int feature_scan;        /* thin features: the list of near leaves up to this many, else
+                                the hash (ASH__FEATURE_SCAN; tests compare the two) */
     struct ash__bending *bend; /* bending pair coefficients (>>bending), NULL without bending */
     double step_t0;          /* when this ash_step began (desc.clock), for desc.step_budget */
     char err[256];
@@ -4345,13 +4349,15 @@ struct ash__body;
 static void ash__feature_bounds(const struct ash__body *bd, double box[6]);
 static void ash__all_feature_bounds(const ash_sheet *s, double box[6]);
 
-/* Bounds of the leaf cells below level `below` at the end of the sub-step, binned for point
-   queries within `margin`; the other leaves get empty boxes and stay out of the hash. */
-static void ash__leaf_boxes(ash_sheet *s, const ash__buf *b, double margin, int below)
+/* Bounds of the leaf cells below level `below` at the end of the sub-step, listed in
+   near_leaf and, with hash set, binned for point queries within `margin`; the other leaves get
+   empty boxes and stay out of both. */
+static void ash__leaf_boxes(ash_sheet *s, const ash__buf *b, double margin, int below, int hash)
 {
     int l, k, m, q, nb = 0;
     double fbox[64][6], reach[ASH_MAX_LEVEL + 1];
     ash__ensure_leaves(s);
+    s->g.nnear = 0;
     for (q = 0; q < s->nbodies && nb < 64; q++)
         if (s->bodies[q].near && s->bodies[q].nfeat) ash__feature_bounds(&s->bodies[q], fbox[nb++]);
     if (nb == 64 || s->nbodies > 64) { nb = 1; ash__all_feature_bounds(s, fbox[0]); }
@@ -4372,6 +4378,7 @@ static void ash__leaf_boxes(ash_sheet *s, const ash__buf *b, double margin, int 
             for (m = 0; m < 3; m++) { bx[m] = 1e30f; bx[3 + m] = -1e30f; }
             continue;
         }
+        s->g.near_leaf[s->g.nnear++] = l;
         ash__leaf_corners(s, b, l, P, ci, cj);
         for (m = 0; m < 3; m++) {
             double lo = P[0][m], hi = P[0][m];
@@ -4379,7 +4386,7 @@ static void ash__leaf_boxes(ash_sheet *s, const ash__buf *b, double margin, int 
             bx[m] = (float)lo; bx[3 + m] = (float)hi;
         }
     }
-    ash__hash_build(s, margin);
+    if (hash) ash__hash_build(s, margin);
 }
 
 /* Cell range of a box in the leaf hash. */
@@ -4589,28 +4596,56 @@ static void ash__all_feature_bounds(const ash_sheet *s, double box[6])
     }
 }
 
-static void ash__features_vs_sheet(ash_sheet *s, ash__body *bd, const double sheet_box[6])
+/* The thin features of body bd against the leaves near them, in leaf order: from the leaf
+   hash, or with scan set from the list of leaves that have a box, filtered once for each run
+   of ASH__FEATURE_RUN consecutive features (a rim, an edge: close together) by their bounds
+   into hash_items, which scan mode does not use. Both give every feature the same leaves in
+   the same order (a leaf near f is binned in f's cell and meets the bounds of f's run). */
+#ifndef ASH__FEATURE_SCAN
+#define ASH__FEATURE_SCAN 512
+#endif
+enum { ASH__FEATURE_RUN = 8 };
+
+static void ash__features_vs_sheet(ash_sheet *s, ash__body *bd, const double sheet_box[6], int scan)
 {
     static const int tris[2][3] = {{0, 1, 2}, {0, 2, 3}};
     double Ra[9], th = s->desc.thickness;
-    int q, l, t, h, first, last;
+    int q, q0, l, t, h, first, last, m;
     ash__quat_to_R(bd->a.q, Ra);
-    for (q = 0; q < bd->nfeat; q++) {
-        double f[3], nf[3], f0[3];
-        ash__feature_world(bd->R, bd->b.pos, bd->feat + 6 * q, f, nf);
-        if (!ash__box_has(sheet_box, f, th)) continue;
-        ash__feature_world(Ra, bd->a.pos, bd->feat + 6 * q, f0, NULL);
-        if (!ash__hash_query(&s->g, f, &first, &last)) continue;
-        for (h = first; h < last; h++) {
-            double P[4][6], P0[4][6];
-            int ci[4], cj[4], k;
-            l = s->g.hash_items[h];
-            if (!ash__leaf_near(s, l, f, th)) continue;
-            s->stats.collision_tests++;
-            ash__leaf_corners(s, &s->g.buf[s->cur ^ 1], l, P, ci, cj);
-            for (k = 0; k < 4; k++) ash__state_at(s, &s->g.buf[s->cur], ci[k], cj[k], P0[k]);
-            for (t = 0; t < 2; t++)
-                if (ash__feature_triangle(s, bd, f, f0, nf, P, P0, ci, cj, tris[t])) break;
+    for (q0 = 0; q0 < bd->nfeat; q0 += ASH__FEATURE_RUN) {
+        int q1 = q0 + ASH__FEATURE_RUN < bd->nfeat ? q0 + ASH__FEATURE_RUN : bd->nfeat, nrun = 0;
+        if (scan) {
+            double rb[6];
+            for (m = 0; m < 3; m++) { rb[m] = 1e300; rb[3 + m] = -1e300; }
+            for (q = q0; q < q1; q++) {
+                double f[3];
+                ash__feature_world(bd->R, bd->b.pos, bd->feat + 6 * q, f, NULL);
+                for (m = 0; m < 3; m++) { if (f[m] < rb[m]) rb[m] = f[m]; if (f[m] > rb[3 + m]) rb[3 + m] = f[m]; }
+            }
+            for (h = 0; h < s->g.nnear; h++) {
+                const float *b = s->g.leaf_box + 6 * s->g.near_leaf[h];
+                for (m = 0; m < 3 && b[m] - th <= rb[3 + m] && b[3 + m] + th >= rb[m]; m++) continue;
+                if (m == 3) s->g.hash_items[nrun++] = s->g.near_leaf[h];
+            }
+        }
+        for (q = q0; q < q1; q++) {
+            double f[3], nf[3], f0[3];
+            ash__feature_world(bd->R, bd->b.pos, bd->feat + 6 * q, f, nf);
+            if (!ash__box_has(sheet_box, f, th)) continue;
+            ash__feature_world(Ra, bd->a.pos, bd->feat + 6 * q, f0, NULL);
+            if (scan) { first = 0; last = nrun; }
+            else if (!ash__hash_query(&s->g, f, &first, &last)) continue;
+            for (h = first; h < last; h++) {
+                double P[4][6], P0[4][6];
+                int ci[4], cj[4], k;
+                l = s->g.hash_items[h];
+                if (!ash__leaf_near(s, l, f, th)) continue;
+                s->stats.collision_tests++;
+                ash__leaf_corners(s, &s->g.buf[s->cur ^ 1], l, P, ci, cj);
+                for (k = 0; k < 4; k++) ash__state_at(s, &s->g.buf[s->cur], ci[k], cj[k], P0[k]);
+                for (t = 0; t < 2; t++)
+                    if (ash__feature_triangle(s, bd, f, f0, nf, P, P0, ci, cj, tris[t])) break;
+            }
         }
     }
 }
@@ -4634,7 +4669,7 @@ static void ash__collide(ash_sheet *s, const int32_t *list, int n, double t, dou
 {
     ash__buf *b = &s->g.buf[s->cur ^ 1];
     double box[6], th = s->desc.thickness;
-    int k, q, any_feat = 0;
+    int k, q, any_feat = 0, nfeat = 0, scan;
     if (s->nbodies == 0) return; /* a scene without obstacles pays nothing here */
     ash__sheet_box(s, b, list, n, box);
     for (q = 0; q < s->nbodies; q++) {
@@ -4653,9 +4688,14 @@ static void ash__collide(ash_sheet *s, const int32_t *list, int n, double t, dou
             if (s->bodies[q].near) ash__point_vs_body(s, b, i, &s->bodies[q], 1);
     }
     if (!any_feat) return;
-    ash__leaf_boxes(s, b, th, ASH_MAX_LEVEL + 1);
+    /* up to a few hundred features (poles, boxes) go down the filtered list of near leaves;
+       more through the hash: on poles_cloth (56 features) the list takes the collision phase
+       from 40 % to 29 % of the step, on cup_cloth (718) both cost the same */
+    for (q = 0; q < s->nbodies; q++) if (s->bodies[q].near) nfeat += s->bodies[q].nfeat;
+    scan = nfeat <= s->feature_scan;
+    ash__leaf_boxes(s, b, th, ASH_MAX_LEVEL + 1, !scan);
     for (q = 0; q < s->nbodies; q++)
-        if (s->bodies[q].near && s->bodies[q].nfeat) ash__features_vs_sheet(s, &s->bodies[q], box);
+        if (s->bodies[q].near && s->bodies[q].nfeat) ash__features_vs_sheet(s, &s->bodies[q], box, scan);
 }
 
 /* Contact-driven refinement: active corners (below max_level) of leaf cells within the feature
@@ -4668,7 +4708,7 @@ static int ash__feature_candidates(ash_sheet *s, int nc)
         return nc;
     }
     /* only leaves that can still be refined: a sheet refined through near a feature pays nothing */
-    ash__leaf_boxes(s, &s->g.buf[s->cur ^ 1], s->feature_distance, s->desc.max_level);
+    ash__leaf_boxes(s, &s->g.buf[s->cur ^ 1], s->feature_distance, s->desc.max_level, 1);
     for (q = 0; q < s->nbodies; q++) {
         ash__body *bd = &s->bodies[q];
         if (!bd->near) continue;
@@ -7497,6 +7537,7 @@ ASHDEF ash_result ash_create(const ash_desc *desc, ash_sheet **out)
     s->particle_mass = d.mass / ((double)d.nx * d.ny);
     s->density = d.mass / (d.size_x * d.size_y);
     s->wind = ash__has_wind(&d);
+    s->feature_scan = ASH__FEATURE_SCAN;
     room = d.initial_room < d.max_level ? d.initial_room : d.max_level;
     if (room < d.start_level) room = d.start_level;
     r = ash__grid_geometry(d.nx, d.ny, room, &s->g);
