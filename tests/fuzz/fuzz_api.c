@@ -36,11 +36,95 @@ static double take_value(cursor *c, double scale)
     }
 }
 
+static void wind_gust(void *user, double t, const double pos[3], double w[3])
+{
+    const double *g = (const double *)user; /* mean wind, amplitude: any value, hostile included */
+    w[0] = g[0] * (1 + g[1] * sin(7 * t + pos[0]));
+    w[1] = g[1];
+    w[2] = 0;
+}
+
+/* The embedding calls (bytes 248..255 as the op byte, so older inputs keep their meaning):
+   pins on bodies and by (u, v), host poses, body removal, caller-owned meshes, contact
+   queries, and a second sheet with wind, gusts and a budget. */
+static ash_result embed_op(ash_sheet *s, cursor *c, unsigned op)
+{
+    int k = (int)(take(c) % 128) - 2, id = (int)(take(c) % 4) - 1;
+    double v[4];
+    switch (op) {
+    case 0:
+        v[0] = take_value(c, 0.5); v[1] = take_value(c, 0.5); v[2] = take_value(c, 0.5);
+        return ash_pin_to_body(s, k, id, take(c) % 2 ? v : NULL);
+    case 1: {
+        ash_result r = ash_find_point(s, take_value(c, 1), take_value(c, 1), &k);
+        return r == ASH_OK ? ash_pin(s, k, NULL, NULL) : r;
+    }
+    case 2: {
+        double q[4], w[3];
+        v[0] = take_value(c, 1); v[1] = take_value(c, 1); v[2] = take_value(c, 1);
+        q[0] = take_value(c, 1); q[1] = take_value(c, 1); q[2] = q[3] = 0;
+        w[0] = take_value(c, 3); w[1] = w[2] = 0;
+        return ash_set_body_pose(s, id, v, q, w, take(c) % 2 ? w : NULL);
+    }
+    case 3: return ash_remove_body(s, id);
+    case 4: return ash_unpin(s, k);
+    case 5: {
+        static float pos[8 * 64];
+        static uint32_t idx[3 * 128];
+        ash_mesh_buffers b;
+        memset(&b, 0, sizeof b);
+        b.positions = pos; b.normals = pos + 3; b.uvs = pos + 6; b.indices = idx;
+        b.stride = take(c) % 2 ? 8 : 0;
+        b.vertex_capacity = (int)(take(c) % 64);
+        b.triangle_capacity = (int)(take(c) % 128);
+        if (b.stride == 0) { b.normals = NULL; b.uvs = NULL; }
+        ash_get_mesh_into(s, &b); /* RANGE when short: both are fine */
+        return ASH_OK;
+    }
+    case 6: {
+        int count;
+        double imp[3];
+        ash_result r = ash_get_body_contacts(s, id, &count, imp);
+        fz_check(r != ASH_OK || (imp[0] == imp[0] && imp[1] == imp[1] && imp[2] == imp[2]));
+        return ASH_OK;
+    }
+    default: { /* a second, windy sheet under a budget */
+        ash_desc d = ash_desc_default();
+        ash_sheet *w;
+        double g[2];
+        int n;
+        d.nx = 2 + (int)(take(c) % 4); d.ny = 2 + (int)(take(c) % 4);
+        d.max_level = (int)(take(c) % 3);
+        d.wind[0] = take_value(c, 20); d.wind_drag = take_value(c, 2); d.wind_lift = take_value(c, 1);
+        d.air_density = take_value(c, 1.2);
+        d.max_points = (int)(take(c) % 64);
+        g[0] = take_value(c, 20); g[1] = take_value(c, 1);
+        if (take(c) % 2) { d.wind_fn = wind_gust; d.wind_user = g; }
+        if (ash_create(&d, &w) != ASH_OK) return ASH_OK;
+        for (n = 0; n < 2; n++) {
+            uint64_t h = ash_state_hash(w);
+            ash_result r = ash_step(w);
+            fz_check(r == ASH_OK || ash_state_hash(w) == h);
+            if (r == ASH_OK) fz_check_finite(w);
+            fz_check(d.max_points == 0 || ash_get_stats(w).active_points <= d.max_points);
+        }
+        ash_destroy(w);
+        return ASH_OK;
+    }
+    }
+}
+
 static void one_op(ash_sheet *s, cursor *c, int *steps)
 {
     uint64_t h = ash_state_hash(s);
     ash_result r = ASH_OK;
-    unsigned op = take(c) % 8;
+    unsigned byte = take(c), op = byte % 8;
+    if (byte >= 248) {
+        r = embed_op(s, c, byte - 248);
+        fz_check(r == ASH_OK || ash_state_hash(s) == h);
+        if (r == ASH_OK) fz_check_finite(s);
+        return;
+    }
     if ((op == 0 || op == 1) && ++*steps > 4) return;
     switch (op) {
     case 0: case 1: r = ash_step(s); break;
