@@ -236,7 +236,8 @@
      built-in block-Jacobi conjugate gradient otherwise. After each step the split condition is
      checked on every point; a refinement re-runs the step from its start. A matrix that is not
      positive definite or a solve that does not converge returns ASH_ERR_SOLVER with the sheet
-     rolled back. check_stability does not apply. Limit: one linearised step is not exactly
+     rolled back. Resting contacts are held inside the solve (a stiff normal constraint and
+     Coulomb friction from its impulse), so a sheet rests on a body at one solve per step. check_stability does not apply. Limit: one linearised step is not exactly
      backward Euler; a motion far from linear within one step (a clamp dragging a point over
      several fine spacings per step) can gain a little energy (tests/test_implicit.c measures
      it); more sub-steps remove it.
@@ -5541,10 +5542,11 @@ static ash_result ash__coarsen(ash_sheet *s)
    condition is checked on every point (refinement does not know levels' due times here);
    creases are refined and the whole step is re-run from its start state (the system is
    coupled, so there is no partial re-run: stats.backups counts the re-runs).
-   Contacts are resolved after the solve (the solve does not see them; Baraff and Witkin's
-   constraint filtering would), so a contact that carries much of the sheet's weight needs
-   enough solves per step (tests/test_implicit.c: a sheet that slides off a sphere at one solve
-   per step rests on it at two; MODEL_NOTES.md).
+   Contacts: a point resting on a static, kinematic or host-driven body and pushed into it is
+   held by a stiff normal constraint inside the solve, with Coulomb friction from the
+   constraint's impulse after it (>>implicit contacts); new contacts, dynamic bodies and the
+   push-out are the collision pass's, after the solve. So a sheet rests on a ball at one solve
+   per step (before, it went through it; tests/test_implicit.c).
 
    A spring's block, with d = unit(x_q - x_p), kt = 1 - rest / |x_q - x_p| and
        S = h^2 k (kt I + (1 - kt) d d^T) + h c d d^T
@@ -5633,6 +5635,9 @@ struct ash__implicit {
     double *diag, *pinv;              /* [9n] diagonal blocks, their inverses (CG) */
     double *rhs, *dv, *r, *z, *p, *q; /* [3n] */
     double *spr, *mm;                 /* paper: [72n] each spring's S; [n] each mass term */
+    double *cont;                     /* [6n] contact constraint of block k: c, the normal, the
+                                         normal velocity change it asks for, the body (c = 0:
+                                         none; >>implicit contacts) */
     int nonsym;                       /* some one-sided spring ends on a free mass: J != P */
     void *mblock, *sblock, *bblock, *kblock;
     size_t mblock_size, sblock_size, bblock_size, kblock_size;
@@ -5806,14 +5811,15 @@ static unsigned char *ash__imp_block(ash_sheet *s, const size_t *sz, size_t *off
    spring's kind and block S, for products with J). */
 static ash_result ash__imp_alloc_masses(ash_sheet *s, ash__implicit *im, int n, int nterm)
 {
-    size_t un = (size_t)n, sz[15], off[15], k, paper = im->leaf ? 0u : 1u;
+    size_t un = (size_t)n, sz[16], off[16], k, paper = im->leaf ? 0u : 1u;
     unsigned char *base;
     sz[0] = sizeof(int32_t) * un; sz[1] = un; sz[2] = paper * 8 * un; sz[3] = sizeof(int32_t) * ((size_t)nterm + 1);
     sz[4] = sizeof(int32_t) * (un + 1); sz[5] = sz[6] = sizeof(double) * 9 * un;
     for (k = 7; k < 13; k++) sz[k] = sizeof(double) * 3 * un;
     sz[13] = paper * sizeof(double) * 72 * un;
     sz[14] = sizeof(double) * un;
-    base = ash__imp_block(s, sz, off, 15, &im->mblock_size);
+    sz[15] = sizeof(double) * 6 * un;
+    base = ash__imp_block(s, sz, off, 16, &im->mblock_size);
     if (!base) return ash__imp_why(s, ASH_ERR_NOMEM, "implicit: out of memory for %d unknowns", 3 * n);
     im->mblock = base;
     im->node = (int32_t *)(void *)(base + off[0]);
@@ -5831,6 +5837,7 @@ static ash_result ash__imp_alloc_masses(ash_sheet *s, ash__implicit *im, int n, 
     im->q = (double *)(void *)(base + off[12]);
     im->spr = (double *)(void *)(base + off[13]);
     im->mm = (double *)(void *)(base + off[14]);
+    im->cont = (double *)(void *)(base + off[15]);
     im->n = n;
     im->nterm = nterm;
     return ASH_OK;
@@ -6398,6 +6405,96 @@ static void ash__imp_bend_assemble(ash_sheet *s, ash__implicit *im, double h)
     }
 }
 
+/* >>implicit contacts. Contacts inside the solve (Baraff and Witkin 1998 filter the velocity
+   change of a contacting point; we give the same effect by a stiff normal spring, which keeps
+   every solver's matrix as it was, symmetric and definite): a free mass within the thickness
+   of a static, kinematic or host-driven body's shape at the start of the step, whose
+   predicted motion (v0 + the step's explicit impulse / m) would carry it further in, gets
+   J_kk += c n n^T and b_k += c ((th - d0) / h - n.(v0 - v_body)) n with c = 1000 m_k: its
+   normal velocity at the end is 99.9 % of what brings it to the thickness, whatever the rest
+   of the sheet pulls. Points moving away are left free (so a sheet lifts off), and tangential
+   motion is free: friction and new contacts are the collision pass's, after the solve, as
+   before. A dynamic body is left to the collision pass, which gives it its reaction. */
+static void ash__imp_contacts(ash_sheet *s, ash__implicit *im, double h)
+{
+    const ash__grid *g = &s->g;
+    const ash__buf *b = &g->buf[s->cur];
+    const double th = s->desc.thickness;
+    int k, q, e, a;
+    for (k = 0; k < im->n; k++) {
+        size_t i = (size_t)im->node[k];
+        double x[3], v[3], best = th * (1.0 + 1e-6), n[3] = {0, 0, 0}, vb[3] = {0, 0, 0}, *ct = im->cont + 6 * (size_t)k;
+        double c, vn, *rhs = im->rhs + 3 * (size_t)k;
+        int body = -1;
+        ct[0] = 0.0;
+        if (s->nbodies == 0) continue;
+        x[0] = b->x[i]; x[1] = b->y[i]; x[2] = b->z[i];
+        v[0] = b->vx[i]; v[1] = b->vy[i]; v[2] = b->vz[i];
+        for (q = 0; q < s->nbodies; q++) {
+            const ash__body *bd = &s->bodies[q];
+            if (bd->dynamic || !ash__box_has(bd->box, x, th)) continue;
+            for (e = 0; e < bd->nshapes; e++) {
+                double nn[3], d;
+                if (!ash__box_has(bd->shapes[e].box, x, th)) continue;
+                d = ash__shape_distance(&bd->shapes[e], x, th, nn);
+                if (d < best) { best = d; memcpy(n, nn, sizeof n); ash__body_point_velocity(bd, x, vb); body = q; }
+            }
+        }
+        if (!(best < th * (1.0 + 1e-6))) continue;
+        vn = 0.0;
+        for (a = 0; a < 3; a++) vn += n[a] * (v[a] + rhs[a] / im->mm[k] - vb[a]);
+        if (!(vn < (th - best) / h)) continue; /* moving away: free */
+        c = 1000.0 * im->mm[k];
+        vn = 0.0;
+        for (a = 0; a < 3; a++) vn += n[a] * (v[a] - vb[a]);
+        ct[0] = c; ct[1] = n[0]; ct[2] = n[1]; ct[3] = n[2];
+        ct[4] = (th - best) / h - vn;
+        ct[5] = body;
+        for (a = 0; a < 3; a++) {
+            int m2;
+            for (m2 = 0; m2 < 3; m2++) im->diag[9 * (size_t)k + 3 * a + m2] += c * n[a] * n[m2];
+            rhs[a] += c * ct[4] * n[a];
+        }
+    }
+}
+
+/* Coulomb friction of the contacts held in the solve: the constraint's normal impulse
+   lambda = c (asked - n.dv) bounds the tangential velocity change relative to the body, mu_s
+   lambda / m to stick, else mu_k lambda / m against the slip (never reversing it). Without
+   it the after-solve collision pass would see no normal approach to scale its friction by,
+   and a sheet would slide off a ball it rests on. */
+static void ash__imp_contact_friction(ash_sheet *s, ash__implicit *im)
+{
+    const ash__buf *b = &s->g.buf[s->cur];
+    int k, a;
+    for (k = 0; k < im->n; k++) {
+        const double *ct = im->cont + 6 * (size_t)k;
+        const ash__body *bd;
+        double *dv = im->dv + 3 * (size_t)k, x[3], v[3], vb[3], vt[3], dn = 0, vn = 0, lam, vtl, m;
+        size_t i;
+        if (ct[0] == 0.0) continue;
+        i = (size_t)im->node[k];
+        bd = &s->bodies[(int)ct[5]];
+        m = s->g.mass[i];
+        x[0] = b->x[i]; x[1] = b->y[i]; x[2] = b->z[i];
+        v[0] = b->vx[i] + dv[0]; v[1] = b->vy[i] + dv[1]; v[2] = b->vz[i] + dv[2];
+        ash__body_point_velocity(bd, x, vb);
+        for (a = 0; a < 3; a++) { dn += ct[1 + a] * dv[a]; vn += ct[1 + a] * (v[a] - vb[a]); }
+        lam = ct[0] * (ct[4] - dn);
+        if (!(lam > 0)) continue;
+        for (a = 0; a < 3; a++) vt[a] = v[a] - vb[a] - vn * ct[1 + a];
+        vtl = sqrt(vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]);
+        if (!(vtl > 0)) continue;
+        if (vtl <= bd->mus * lam / m) {
+            for (a = 0; a < 3; a++) dv[a] -= vt[a];
+        } else {
+            double f = bd->muk * lam / m / vtl;
+            if (f > 1) f = 1;
+            for (a = 0; a < 3; a++) dv[a] -= f * vt[a];
+        }
+    }
+}
+
 /* The whole system: clear, accumulate every mass's rows (paper) or every mass and leaf
    spring (consistent), then store the diagonal blocks (upper part) into their columns. */
 static int64_t ash__imp_assemble(ash_sheet *s, ash__implicit *im, double t, double h)
@@ -6415,6 +6512,7 @@ static int64_t ash__imp_assemble(ash_sheet *s, ash__implicit *im, double t, doub
         for (k = 0; k < im->n; k++) evals += ash__imp_assemble_mass(s, im, k, t, h);
     }
     ash__imp_bend_assemble(s, im, h);
+    ash__imp_contacts(s, im, h);
     for (k = 0; k < im->n; k++) {
         int last = 3 * (im->bcolp[k + 1] - im->bcolp[k] - 1);
         for (a = 0; a < 3; a++)
@@ -6454,7 +6552,12 @@ static void ash__imp_jmul(const ash__implicit *im, const double *x, double *y)
     for (k = 0; k < im->n; k++) {
         const double *xk = x + 3 * (size_t)k;
         double *yk = y + 3 * (size_t)k;
+        const double *ct = im->cont + 6 * (size_t)k;
         for (a = 0; a < 3; a++) yk[a] = im->mm[k] * xk[a];
+        if (ct[0] != 0.0) {
+            double cn = ct[0] * (ct[1] * xk[0] + ct[2] * xk[1] + ct[3] * xk[2]);
+            for (a = 0; a < 3; a++) yk[a] += cn * ct[1 + a];
+        }
         for (d = 0; d < ASH__DIRS; d++) {
             int kd = 8 * k + d;
             const double *S = im->spr + 9 * (size_t)kd;
@@ -6812,6 +6915,7 @@ static ash_result ash__implicit_advance(ash_sheet *s, double t, double h)
     s->stats.spring_evals += ash__imp_assemble(s, im, t, h);
     r = ash__imp_solve(s, im);
     if (r != ASH_OK) return r;
+    ash__imp_contact_friction(s, im);
     ash__imp_write(s, im, h);
     return ASH_OK;
 }

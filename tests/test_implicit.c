@@ -720,9 +720,8 @@ static void refined_borders_stay_stable(void)
 /* The collision hook runs after each implicit step as after an explicit sub-step: a sheet
    dropped from 0.3 m onto a sphere (radius 0.2 m, top at z = 0) with refinement on, two solves
    per 1/60 s step, both rules. After 40 steps the material point over the top rests on it
-   (within 1 cm) and no point overlaps the sphere by more than half the thickness. (At one
-   solve per step the sheet slides off: contacts are resolved after the solve, which does not
-   see them; see the >>implicit section.) */
+   (within 1 cm) and no point overlaps the sphere by more than half the thickness. (One solve
+   per step: implicit_contacts_hold_at_one_solve_per_step.) */
 static void implicit_collides_with_a_sphere(void)
 {
     int rule;
@@ -754,6 +753,89 @@ static void implicit_collides_with_a_sphere(void)
         ENSURE(p[2] > 0 && p[2] < 0.01 + d.thickness);
         ENSURE(ash_max_penetration(s) < 0.5 * d.thickness);
         ENSURE(ash_get_stats(s).refinements_sum > 0);
+        ash_destroy(s);
+    }
+}
+
+/* Corner (0, 0) from where it lies (z = 0.01 m), straight up at 0.5 m/s from time *t0. */
+static void lift_path(void *user, double t, double pos[3])
+{
+    const double *t0 = (const double *)user;
+    pos[0] = 0; pos[1] = 0; pos[2] = 0.01 + 0.5 * (t - *t0);
+}
+
+/* Contacts inside the solve (>>implicit contacts): at one solve per 1/60 s step (before them,
+   the whole sheet went through the sphere by step 40), a sheet dropped on the sphere at the
+   centre and at seeded random offsets up to 4 cm rests on it after 60 steps, both rules and
+   both solvers; and the constraint does not glue: a sheet lying on a plane whose corner is
+   lifted at 0.5 m/s comes up with it, its neighbour point well off the plane. */
+static void implicit_contacts_hold_at_one_solve_per_step(void)
+{
+    int rule, cg, trial;
+    for (cg = 0; cg < SOLVERS; cg++)
+        for (rule = 0; rule < 2; rule++)
+            for (trial = 0; trial < 3; trial++) {
+                ash_desc d = implicit_desc();
+                ash_body_desc b = ash_body_desc_default();
+                ash_shape sh;
+                ash_sheet *s;
+                double p[3], dx = 0, dy = 0;
+                int k, use_cg = SOLVERS == 1 ? 1 : cg;
+                if (trial > 0) {
+                    srand(31u * (unsigned)trial + (unsigned)rule);
+                    dx = 0.08 * (rand() / (double)RAND_MAX - 0.5);
+                    dy = 0.08 * (rand() / (double)RAND_MAX - 0.5);
+                }
+                d.rule = rule ? ASH_RULE_CONSISTENT : ASH_RULE_PAPER;
+                d.max_level = 1;
+                d.substeps = 1;
+                d.thickness = 0.01;
+                d.origin[0] = -0.5 + dx; d.origin[1] = -0.5 + dy; d.origin[2] = 0.3;
+                ENSURE(make(&d, use_cg, &s));
+                memset(&sh, 0, sizeof sh);
+                sh.type = ASH_SHAPE_SPHERE;
+                sh.radius = 0.2;
+                b.shapes = &sh; b.shape_count = 1;
+                b.position[2] = -0.2;
+                ENSURE_OK(ash_add_body(s, &b, NULL));
+                for (k = 0; k < 60; k++) ENSURE_OK(ash_step(s));
+                ENSURE(all_finite(s));
+                ENSURE_OK(ash_sample(s, 0.5 - dx, 0.5 - dy, p, NULL)); /* the material point nearest the top */
+                test_note("%s, %s rule, offset (%.3f, %.3f) m: the point over the top at z = %.4f m, max overlap %.3g m",
+                          use_cg ? "CG" : "CHOLMOD", rule ? "consistent" : "paper", dx, dy, p[2], ash_max_penetration(s));
+                ENSURE_MSG(p[2] > 0 && p[2] < 0.02 + d.thickness, "the sheet left the sphere: z = %g m", p[2]);
+                ENSURE(ash_max_penetration(s) < 0.5 * d.thickness);
+                ash_destroy(s);
+            }
+    for (cg = 0; cg < SOLVERS; cg++) {
+        ash_desc d = implicit_desc();
+        ash_body_desc b = ash_body_desc_default();
+        ash_shape sh;
+        ash_sheet *s;
+        ash_view v;
+        double t0;
+        int k, use_cg = SOLVERS == 1 ? 1 : cg;
+        d.thickness = 0.01;
+        d.origin[2] = d.thickness; /* resting on the plane z = 0 */
+        d.adaptive = 0;
+        ENSURE(make(&d, use_cg, &s));
+        memset(&sh, 0, sizeof sh);
+        sh.type = ASH_SHAPE_PLANE;
+        b.shapes = &sh; b.shape_count = 1;
+        ENSURE_OK(ash_add_body(s, &b, NULL));
+        for (k = 0; k < 10; k++) ENSURE_OK(ash_step(s));
+        t0 = ash_time(s);
+        ENSURE_OK(ash_clamp(s, 0, 0, lift_path, &t0));
+        for (k = 0; k < 40; k++) ENSURE_OK(ash_step(s));
+        v = ash_get_view(s);
+        for (k = 0; k < v.count; k++) {
+            double u, w;
+            ash_view_uv(&v, k, &u, &w);
+            if (u > 0.1 && u < 0.12 && w == 0) break; /* the level-0 point next to the corner */
+        }
+        ENSURE(k < v.count);
+        test_note("%s: the corner's neighbour at z = %.4f m after the corner rose 0.33 m", use_cg ? "CG" : "CHOLMOD", (double)v.z[v.index[k]]);
+        ENSURE_MSG((double)v.z[v.index[k]] > 0.1, "the sheet is glued to the plane: z = %g m", (double)v.z[v.index[k]]);
         ash_destroy(s);
     }
 }
@@ -886,6 +968,7 @@ TEST_SUITE(implicit)
 #endif
     TEST_SLOW(deterministic);
     TEST(implicit_collides_with_a_sphere);
+    TEST(implicit_contacts_hold_at_one_solve_per_step);
     TEST(solver_failure_leaves_state_unchanged);
     TEST(implicit_accepted_without_cholmod);
     TEST(implicit_allocation_failure);
