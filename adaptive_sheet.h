@@ -3536,7 +3536,11 @@ static void ash__rollback(ash_sheet *s)
    libccd's EPA, whose answers are not trusted: a non-finite or non-unit direction or depth is
    "no contact". A broad phase (the sheet's bounds against each body's bounds) means a scene
    pays only for bodies near the sheet. Thin features (pole tips, rims, box edges) are also
-   tested against the sheet's triangles, so a pole between two particles cannot slip through. */
+   tested against the sheet's triangles, so a pole between two particles cannot slip through;
+   and the axis of every cylinder and capsule against the sheet's edges (an edge may not come
+   nearer than radius + thickness, nor cross it) and its ends against the triangles (an end
+   that crossed a triangle in the sub-step puts it back over the end), so a pole stays out of
+   the sheet wherever it stands relative to the grid (tests/test_thin.c counts it). */
 
 typedef struct ash__shape {
     ash_shape_type type;
@@ -4651,6 +4655,184 @@ static void ash__features_vs_sheet(ash_sheet *s, ash__body *bd, const double she
     }
 }
 
+/* --- thin shapes' axes against the sheet's edges --- */
+
+/* Closest points of segments p0-p1 and q0-q1: parameters *sp, *tq in [0, 1] (Ericson, Real-Time
+   Collision Detection, 5.1.9); returns the squared distance. */
+static double ash__segment_closest(const double p0[3], const double p1[3], const double q0[3], const double q1[3],
+                                   double *sp, double *tq)
+{
+    double d1[3], d2[3], r[3], a, e, f, c, b, den, sc, tc, u[3];
+    int k;
+    for (k = 0; k < 3; k++) { d1[k] = p1[k] - p0[k]; d2[k] = q1[k] - q0[k]; r[k] = p0[k] - q0[k]; }
+    a = ash__dot(d1, d1); e = ash__dot(d2, d2); f = ash__dot(d2, r);
+    if (a <= 1e-300 && e <= 1e-300) { sc = tc = 0; }
+    else if (a <= 1e-300) { sc = 0; tc = f / e; tc = tc < 0 ? 0 : tc > 1 ? 1 : tc; }
+    else {
+        c = ash__dot(d1, r);
+        if (e <= 1e-300) { tc = 0; sc = -c / a; sc = sc < 0 ? 0 : sc > 1 ? 1 : sc; }
+        else {
+            b = ash__dot(d1, d2);
+            den = a * e - b * b;
+            sc = den > 0 ? (b * f - c * e) / den : 0;
+            sc = sc < 0 ? 0 : sc > 1 ? 1 : sc;
+            tc = (b * sc + f) / e;
+            if (tc < 0) { tc = 0; sc = -c / a; sc = sc < 0 ? 0 : sc > 1 ? 1 : sc; }
+            else if (tc > 1) { tc = 1; sc = (b - c) / a; sc = sc < 0 ? 0 : sc > 1 ? 1 : sc; }
+        }
+    }
+    *sp = sc; *tq = tc;
+    for (k = 0; k < 3; k++) u[k] = p0[k] + sc * d1[k] - q0[k] - tc * d2[k];
+    return ash__dot(u, u);
+}
+
+/* The axis of a cylinder or capsule shape in the world at the body's end (R, pos) or start
+   pose: the segment between its cap centres. */
+static void ash__shape_axis(const ash__shape *sh, const double R[9], const double pos[3], double a[3], double b[3])
+{
+    double zc[3], lc[3], ax[3];
+    int k;
+    for (k = 0; k < 3; k++) zc[k] = sh->R[3 * k + 2] * sh->hh; /* the shape's z axis in the body frame */
+    for (k = 0; k < 3; k++) lc[k] = sh->c[k];
+    ash__mat_vec(R, lc, a);
+    ash__mat_vec(R, zc, ax);
+    for (k = 0; k < 3; k++) { a[k] += pos[k]; b[k] = a[k] + ax[k]; a[k] -= ax[k]; }
+}
+
+/* One edge of a leaf (corners e0, e1 of P at the end, P0 at the start; lattice ci, cj) against
+   the axis a-b of a round shape of radius r (a0-b0 at the start). An edge closer to the axis
+   than r + thickness, or across it from where it was, moves out along the direction from the
+   axis to the edge at the start (the side it came from), with the body's friction: the masses
+   of a sheet can pass either side of a thin pole while the edge between them may not. A
+   cylinder's flat caps are the point test's and the rim features': an edge whose nearest axis
+   point is a cap centre is left to them. Returns 1 if it responded. */
+static int ash__edge_vs_axis(ash_sheet *s, ash__body *bd, const ash__shape *sh, const double a[3], const double b[3],
+                             const double a0[3], const double b0[3], double P[4][6], double P0[4][6], const int ci[4],
+                             const int cj[4], int e0, int e1)
+{
+    double th = s->desc.thickness, reach = sh->r + th, sp, tq, sp0, tq0, d2, d20, ce[3], ca[3], n[3], nl, gap, J[3];
+    int k, capsule = sh->type == ASH_SHAPE_CAPSULE;
+    ash__mix mx;
+    d2 = ash__segment_closest(P[e0], P[e1], a, b, &sp, &tq);
+    d20 = ash__segment_closest(P0[e0], P0[e1], a0, b0, &sp0, &tq0);
+    if (!capsule && (tq <= 0 || tq >= 1)) return 0;
+    for (k = 0; k < 3; k++) {
+        n[k] = P0[e0][k] + sp0 * (P0[e1][k] - P0[e0][k]) - (a0[k] + tq0 * (b0[k] - a0[k]));
+        ce[k] = P[e0][k] + sp * (P[e1][k] - P[e0][k]);
+        ca[k] = a[k] + tq * (b[k] - a[k]);
+    }
+    nl = sqrt(ash__dot(n, n));
+    if (!(nl > 1e-12)) { /* touching the axis at the start: the side it is on now */
+        for (k = 0; k < 3; k++) n[k] = ce[k] - ca[k];
+        nl = sqrt(ash__dot(n, n));
+        if (!(nl > 1e-12)) return 0;
+    }
+    for (k = 0; k < 3; k++) n[k] /= nl;
+    gap = (ce[0] - ca[0]) * n[0] + (ce[1] - ca[1]) * n[1] + (ce[2] - ca[2]) * n[2];
+    if (gap >= reach && d2 >= reach * reach) return 0;
+    if (d20 < 0.25 * reach * reach && gap >= 0 && d2 >= d20) return 0; /* already inside at the start, and not going in further: the point test's */
+    mx.n = 0;
+    ash__mix_add(s, &mx, ci[e0], cj[e0], 1.0 - sp);
+    ash__mix_add(s, &mx, ci[e1], cj[e1], sp);
+    ash__mix_respond(s, &s->g.buf[s->cur ^ 1], &mx, n, reach - gap, bd, ca, J);
+    if (bd->dynamic) ash__body_apply(bd, ca, J);
+    s->stats.contacts++;
+    return 1;
+}
+
+/* Where the line a + u (b - a) meets the plane of triangle p, q, r: u and the barycentric
+   weights w; returns 1 if it meets the triangle itself (w all >= 0), 0 if outside, -1 if
+   parallel. */
+static int ash__line_triangle(const double a[3], const double b[3], const double *p, const double *q, const double *r,
+                              double *u, double w[3])
+{
+    double e1[3], e2[3], d[3], h[3], sv[3], qv[3], det;
+    int k;
+    for (k = 0; k < 3; k++) { e1[k] = q[k] - p[k]; e2[k] = r[k] - p[k]; d[k] = b[k] - a[k]; sv[k] = a[k] - p[k]; }
+    ash__cross(d, e2, h);
+    det = ash__dot(e1, h);
+    if (!(fabs(det) > 1e-300)) return -1;
+    w[1] = ash__dot(sv, h) / det;
+    ash__cross(sv, e1, qv);
+    w[2] = ash__dot(d, qv) / det;
+    w[0] = 1 - w[1] - w[2];
+    *u = ash__dot(e2, qv) / det;
+    return w[0] >= 0 && w[1] >= 0 && w[2] >= 0;
+}
+
+/* The ends of a round shape's axis a-b (a0-b0 at the start) against one leaf triangle: a
+   triangle the axis pierces at the end (0 <= u <= 1) whose plane met the axis line beyond an
+   end at the start (u0 > 1 or u0 < 0) was crossed by that end in this sub-step, whatever the
+   triangle's tilt (the feature test projects along the triangle's normal, and a steep
+   triangle's projection of a tip can fall outside it): it goes back over that end to the
+   thickness, along the axis. A triangle that reached the axis from the side is the edge
+   test's. */
+static int ash__tip_vs_triangle(ash_sheet *s, ash__body *bd, const double a[3], const double b[3], const double a0[3],
+                                const double b0[3], double P[4][6], double P0[4][6], const int ci[4], const int cj[4],
+                                const int tri[3])
+{
+    double u, u0, w[3], w0[3], len, ax[3], J[3], depth;
+    ash__mix mx;
+    int k, start;
+    if (ash__line_triangle(a, b, P[tri[0]], P[tri[1]], P[tri[2]], &u, w) != 1 || u < 0 || u > 1) return 0;
+    start = ash__line_triangle(a0, b0, P0[tri[0]], P0[tri[1]], P0[tri[2]], &u0, w0);
+    if (start < 0 || (u0 >= 0 && u0 <= 1)) return 0;
+    for (k = 0; k < 3; k++) ax[k] = b[k] - a[k];
+    len = ash__norm(ax);
+    if (!(len > 0)) return 0;
+    for (k = 0; k < 3; k++) ax[k] /= len;
+    if (u0 > 1) {
+        depth = (1 - u) * len + s->desc.thickness;
+    } else {
+        depth = u * len + s->desc.thickness;
+        for (k = 0; k < 3; k++) ax[k] = -ax[k];
+    }
+    mx.n = 0;
+    for (k = 0; k < 3; k++) ash__mix_add(s, &mx, ci[tri[k]], cj[tri[k]], w[k]);
+    ash__mix_respond(s, &s->g.buf[s->cur ^ 1], &mx, ax, depth, bd, u0 > 1 ? b : a, J);
+    if (bd->dynamic) ash__body_apply(bd, u0 > 1 ? b : a, J);
+    s->stats.contacts++;
+    return 1;
+}
+
+/* The axes of body bd's cylinders and capsules against the edges of the leaves near them. */
+static void ash__axes_vs_sheet(ash_sheet *s, ash__body *bd)
+{
+    /* a leaf's four sides and the diagonal its triangles share */
+    static const int edges[5][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {0, 2}};
+    static const int tris[2][3] = {{0, 1, 2}, {0, 2, 3}};
+    double Ra[9];
+    int q, h, e, m;
+    ash__quat_to_R(bd->a.q, Ra);
+    for (q = 0; q < bd->nshapes; q++) {
+        const ash__shape *sh = &bd->shapes[q];
+        double a[3], b[3], a0[3], b0[3], box[6], reach = sh->r + s->desc.thickness;
+        if (sh->type != ASH_SHAPE_CYLINDER && sh->type != ASH_SHAPE_CAPSULE) continue;
+        ash__shape_axis(sh, bd->R, bd->b.pos, a, b);
+        ash__shape_axis(sh, Ra, bd->a.pos, a0, b0);
+        for (m = 0; m < 3; m++) {
+            box[m] = (a[m] < b[m] ? a[m] : b[m]) - reach;
+            box[3 + m] = (a[m] > b[m] ? a[m] : b[m]) + reach;
+        }
+        for (h = 0; h < s->g.nnear; h++) {
+            int l = s->g.near_leaf[h], ci[4], cj[4], k;
+            const float *lb = s->g.leaf_box + 6 * l;
+            double P[4][6], P0[4][6];
+            for (m = 0; m < 3 && lb[m] <= box[3 + m] && lb[3 + m] >= box[m]; m++) continue;
+            if (m < 3) continue;
+            s->stats.collision_tests++;
+            ash__leaf_corners(s, &s->g.buf[s->cur ^ 1], l, P, ci, cj);
+            for (k = 0; k < 4; k++) ash__state_at(s, &s->g.buf[s->cur], ci[k], cj[k], P0[k]);
+            for (e = 0; e < 5; e++)
+                if (ash__edge_vs_axis(s, bd, sh, a, b, a0, b0, P, P0, ci, cj, edges[e][0], edges[e][1]))
+                    ash__leaf_corners(s, &s->g.buf[s->cur ^ 1], l, P, ci, cj); /* the corners moved */
+            for (e = 0; e < 2; e++)
+                if (ash__tip_vs_triangle(s, bd, a, b, a0, b0, P, P0, ci, cj, tris[e]))
+                    ash__leaf_corners(s, &s->g.buf[s->cur ^ 1], l, P, ci, cj);
+        }
+    }
+}
+
 static void ash__sheet_box(const ash_sheet *s, const ash__buf *b, const int32_t *list, int n, double box[6])
 {
     int k, m;
@@ -4696,7 +4878,10 @@ static void ash__collide(ash_sheet *s, const int32_t *list, int n, double t, dou
     scan = nfeat <= s->feature_scan;
     ash__leaf_boxes(s, b, th, ASH_MAX_LEVEL + 1, !scan);
     for (q = 0; q < s->nbodies; q++)
-        if (s->bodies[q].near && s->bodies[q].nfeat) ash__features_vs_sheet(s, &s->bodies[q], box, scan);
+        if (s->bodies[q].near && s->bodies[q].nfeat) {
+            ash__features_vs_sheet(s, &s->bodies[q], box, scan);
+            ash__axes_vs_sheet(s, &s->bodies[q]);
+        }
 }
 
 /* Contact-driven refinement: active corners (below max_level) of leaf cells within the feature

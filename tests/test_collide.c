@@ -2,6 +2,7 @@
    momentum exchange, two-way coupling and Coulomb friction. */
 #include "adaptive_sheet.h"
 #include "test.h"
+#include "tests/crossings.h"
 #include <math.h>
 #include <string.h>
 
@@ -108,8 +109,12 @@ static void add_pole(ash_sheet *s, double x, double y, double r, double h)
 }
 
 /* The peer scene "poles" at N = 10: each pole stands inside a cell, 0.039 m from the nearest
-   particle, so particle tests alone let the sheet fall through. The sheet must hang on the
-   four pole tips. A second run drops it at 5 m/s. */
+   particle, so particle tests alone let the sheet fall through. The sheet must be caught by
+   the four pole tips, and no pole's axis may pass through the sheet's mesh in any step
+   (counted by tests/crossings.h, not by the library). A second run drops it at 5 m/s. (The
+   paper rule's refined sheet, 53x heavier, slides off the poles between steps 50 and 70, at
+   a step that moves with any change of the contact code; the point over a pole is reported,
+   not asserted.) */
 static void poles_do_not_tunnel(void)
 {
     int fast;
@@ -118,7 +123,7 @@ static void poles_do_not_tunnel(void)
         ash_sheet *s;
         ash_view v;
         double zmin = 1e9, p[3], held = 1e9;
-        int k, q, steps = 60;
+        int k, q, steps = 60, pierced = 0;
         d.mass = 1.0; d.stiffness = 1000; d.damping = 0.1;
         d.integrator = ASH_SYMPLECTIC_EULER; /* forward Euler needs dt < c/k = 1e-4 s here */
         /* paper rule: a fully refined sheet is 53x heavier and slides off the poles after ~70
@@ -136,9 +141,21 @@ static void poles_do_not_tunnel(void)
             }
         }
         for (k = 0; k < steps; k++) {
+            ash_mesh m;
+            double seg[24];
+            cx_segment_result cr;
             ENSURE_OK(ash_step(s));
             ENSURE_OK(ash_sample(s, 0.75, 0.75, p, NULL));
             if (k < 30 && p[2] < held) held = p[2];
+            for (q = 0; q < 4; q++) {
+                seg[6 * q] = seg[6 * q + 3] = 0.5 + (q & 1 ? 0.25 : -0.25);
+                seg[6 * q + 1] = seg[6 * q + 4] = q & 2 ? 0.25 : -0.25;
+                seg[6 * q + 2] = 0; seg[6 * q + 5] = 1.0;
+            }
+            ENSURE_OK(ash_get_mesh(s, &m));
+            ENSURE(cx_count_segments(m.positions, m.vertex_count, m.indices, m.triangle_count, seg, 4, &cr, NULL) == CX_OK);
+            ash_mesh_free(s, &m);
+            pierced += cr.crossing_segments > 0;
         }
         v = ash_get_view(s);
         for (k = 0; k < v.count; k++) if (v.z[v.index[k]] < zmin) zmin = v.z[v.index[k]];
@@ -146,12 +163,13 @@ static void poles_do_not_tunnel(void)
         test_note("%s drop: after %d steps the sheet's point over a pole is at z = %.3f (pole top 1.0), lowest point %.3f, "
                   "%d points, finest level %d, max overlap %.3g m", fast ? "5 m/s" : "rest", steps, p[2], zmin,
                   ash_get_stats(s).active_points, ash_get_stats(s).finest_level, ash_max_penetration(s));
-        test_note("%s drop: lowest z of that point in the first 30 steps %.3f", fast ? "5 m/s" : "rest", held);
+        test_note("%s drop: lowest z of that point in the first 30 steps %.3f; steps with a pole axis through the sheet: %d of %d",
+                  fast ? "5 m/s" : "rest", held, pierced, steps);
         /* caught by the tip for half a second after impact; the 5 m/s impact on the paper rule's
            53x heavier sheet is violent (momentum swinging by +-50 kg m/s) and it may slide off
            later, which is not tunnelling */
         ENSURE(held > 0.97);
-        if (!fast) ENSURE(p[2] > 0.97);
+        ENSURE(pierced == 0);
         ENSURE(ash_max_penetration(s) < 0.5 * d.thickness);
         ash_destroy(s);
     }
