@@ -3537,10 +3537,11 @@ static void ash__rollback(ash_sheet *s)
    "no contact". A broad phase (the sheet's bounds against each body's bounds) means a scene
    pays only for bodies near the sheet. Thin features (pole tips, rims, box edges) are also
    tested against the sheet's triangles, so a pole between two particles cannot slip through;
-   and the axis of every cylinder and capsule against the sheet's edges (an edge may not come
-   nearer than radius + thickness, nor cross it) and its ends against the triangles (an end
-   that crossed a triangle in the sub-step puts it back over the end), so a pole stays out of
-   the sheet wherever it stands relative to the grid (tests/test_thin.c counts it). */
+   and the axis of every cylinder and capsule and the 12 edges of every box against the
+   sheet's edges (an edge may not come nearer than radius + thickness, nor cross it) and the
+   round shapes' axis ends against the triangles (an end that crossed a triangle in the
+   sub-step puts it back over the end), so a pole or a box edge stays out of the sheet wherever
+   it stands relative to the grid (tests/test_thin.c and bench_contacts count it). */
 
 typedef struct ash__shape {
     ash_shape_type type;
@@ -4706,16 +4707,17 @@ static void ash__shape_axis(const ash__shape *sh, const double R[9], const doubl
    of a sheet can pass either side of a thin pole while the edge between them may not. A
    cylinder's flat caps are the point test's and the rim features': an edge whose nearest axis
    point is a cap centre is left to them. Returns 1 if it responded. */
-static int ash__edge_vs_axis(ash_sheet *s, ash__body *bd, const ash__shape *sh, const double a[3], const double b[3],
+static int ash__edge_vs_axis(ash_sheet *s, ash__body *bd, double radius, int ends, const double a[3], const double b[3],
                              const double a0[3], const double b0[3], double P[4][6], double P0[4][6], const int ci[4],
                              const int cj[4], int e0, int e1)
 {
-    double th = s->desc.thickness, reach = sh->r + th, sp, tq, sp0, tq0, d2, d20, ce[3], ca[3], n[3], nl, gap, J[3];
-    int k, capsule = sh->type == ASH_SHAPE_CAPSULE;
+    double th = s->desc.thickness, reach = radius + th, sp, tq, sp0, tq0, d2, d20, ce[3], ca[3], n[3], nl, gap, J[3];
+    int k;
     ash__mix mx;
     d2 = ash__segment_closest(P[e0], P[e1], a, b, &sp, &tq);
+    if (d2 >= reach * reach) return 0;
+    if (!ends && (tq <= 0 || tq >= 1)) return 0;
     d20 = ash__segment_closest(P0[e0], P0[e1], a0, b0, &sp0, &tq0);
-    if (!capsule && (tq <= 0 || tq >= 1)) return 0;
     for (k = 0; k < 3; k++) {
         n[k] = P0[e0][k] + sp0 * (P0[e1][k] - P0[e0][k]) - (a0[k] + tq0 * (b0[k] - a0[k]));
         ce[k] = P[e0][k] + sp * (P[e1][k] - P[e0][k]);
@@ -4795,40 +4797,79 @@ static int ash__tip_vs_triangle(ash_sheet *s, ash__body *bd, const double a[3], 
     return 1;
 }
 
-/* The axes of body bd's cylinders and capsules against the edges of the leaves near them. */
+/* The thin segments of a shape in the world at pose (R, pos): a cylinder's or capsule's axis
+   (its radius in *radius; *ends 1 for a capsule, whose ends are round), or a box's 12 edges
+   (radius 0, ends 1: its corners); returns how many (at most 12). */
+static int ash__shape_segments(const ash__shape *sh, const double R[9], const double pos[3], double seg[12][6],
+                               double *radius, int *ends)
+{
+    double loc[12 * 6];
+    int n, k, m, c;
+    if (sh->type == ASH_SHAPE_CYLINDER || sh->type == ASH_SHAPE_CAPSULE) {
+        ash__shape_axis(sh, R, pos, seg[0], seg[0] + 3);
+        *radius = sh->r;
+        *ends = sh->type == ASH_SHAPE_CAPSULE;
+        return 1;
+    }
+    if (sh->type != ASH_SHAPE_BOX) return 0;
+    *radius = 0;
+    *ends = 1;
+    n = ash__box_edges(sh, loc, 12);
+    for (k = 0; k < n; k++)
+        for (m = 0; m < 2; m++) { /* shape frame -> body frame -> world */
+            double bf[3], w[3];
+            ash__mat_vec(sh->R, loc + 6 * k + 3 * m, bf);
+            for (c = 0; c < 3; c++) bf[c] += sh->c[c];
+            ash__mat_vec(R, bf, w);
+            for (c = 0; c < 3; c++) seg[k][3 * m + c] = w[c] + pos[c];
+        }
+    return n;
+}
+
+/* The thin segments of body bd's shapes (round shapes' axes, box edges) against the edges of
+   the leaves near them, and the round shapes' axis ends against the leaves' triangles. */
 static void ash__axes_vs_sheet(ash_sheet *s, ash__body *bd)
 {
     /* a leaf's four sides and the diagonal its triangles share */
     static const int edges[5][2] = {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {0, 2}};
     static const int tris[2][3] = {{0, 1, 2}, {0, 2, 3}};
-    double Ra[9];
-    int q, h, e, m;
+    double Ra[9], th = s->desc.thickness;
+    int q, h, e, m, g;
     ash__quat_to_R(bd->a.q, Ra);
     for (q = 0; q < bd->nshapes; q++) {
         const ash__shape *sh = &bd->shapes[q];
-        double a[3], b[3], a0[3], b0[3], box[6], reach = sh->r + s->desc.thickness;
-        if (sh->type != ASH_SHAPE_CYLINDER && sh->type != ASH_SHAPE_CAPSULE) continue;
-        ash__shape_axis(sh, bd->R, bd->b.pos, a, b);
-        ash__shape_axis(sh, Ra, bd->a.pos, a0, b0);
-        for (m = 0; m < 3; m++) {
-            box[m] = (a[m] < b[m] ? a[m] : b[m]) - reach;
-            box[3 + m] = (a[m] > b[m] ? a[m] : b[m]) + reach;
-        }
+        double seg[12][6], seg0[12][6], radius, sbox[6];
+        int nseg, ends;
+        nseg = ash__shape_segments(sh, bd->R, bd->b.pos, seg, &radius, &ends);
+        if (nseg == 0) continue;
+        ash__shape_segments(sh, Ra, bd->a.pos, seg0, &radius, &ends);
+        for (m = 0; m < 3; m++) { sbox[m] = sh->box[m] - radius - th; sbox[3 + m] = sh->box[3 + m] + radius + th; }
         for (h = 0; h < s->g.nnear; h++) {
-            int l = s->g.near_leaf[h], ci[4], cj[4], k;
+            int l = s->g.near_leaf[h], ci[4], cj[4], k, loaded = 0;
             const float *lb = s->g.leaf_box + 6 * l;
             double P[4][6], P0[4][6];
-            for (m = 0; m < 3 && lb[m] <= box[3 + m] && lb[3 + m] >= box[m]; m++) continue;
+            for (m = 0; m < 3 && lb[m] <= sbox[3 + m] && lb[3 + m] >= sbox[m]; m++) continue;
             if (m < 3) continue;
-            s->stats.collision_tests++;
-            ash__leaf_corners(s, &s->g.buf[s->cur ^ 1], l, P, ci, cj);
-            for (k = 0; k < 4; k++) ash__state_at(s, &s->g.buf[s->cur], ci[k], cj[k], P0[k]);
-            for (e = 0; e < 5; e++)
-                if (ash__edge_vs_axis(s, bd, sh, a, b, a0, b0, P, P0, ci, cj, edges[e][0], edges[e][1]))
-                    ash__leaf_corners(s, &s->g.buf[s->cur ^ 1], l, P, ci, cj); /* the corners moved */
-            for (e = 0; e < 2; e++)
-                if (ash__tip_vs_triangle(s, bd, a, b, a0, b0, P, P0, ci, cj, tris[e]))
+            for (g = 0; g < nseg; g++) {
+                const double *a = seg[g], *b = seg[g] + 3;
+                double reach = radius + th;
+                for (m = 0; m < 3; m++) /* the segment's box against the leaf's */
+                    if (lb[m] > (a[m] > b[m] ? a[m] : b[m]) + reach || lb[3 + m] < (a[m] < b[m] ? a[m] : b[m]) - reach) break;
+                if (m < 3) continue;
+                if (!loaded) {
+                    s->stats.collision_tests++;
                     ash__leaf_corners(s, &s->g.buf[s->cur ^ 1], l, P, ci, cj);
+                    for (k = 0; k < 4; k++) ash__state_at(s, &s->g.buf[s->cur], ci[k], cj[k], P0[k]);
+                    loaded = 1;
+                }
+                for (e = 0; e < 5; e++)
+                    if (ash__edge_vs_axis(s, bd, radius, ends, a, b, seg0[g], seg0[g] + 3, P, P0, ci, cj, edges[e][0], edges[e][1]))
+                        ash__leaf_corners(s, &s->g.buf[s->cur ^ 1], l, P, ci, cj); /* the corners moved */
+                if (sh->type == ASH_SHAPE_BOX) continue; /* its corners are features */
+                for (e = 0; e < 2; e++)
+                    if (ash__tip_vs_triangle(s, bd, a, b, seg0[g], seg0[g] + 3, P, P0, ci, cj, tris[e]))
+                        ash__leaf_corners(s, &s->g.buf[s->cur ^ 1], l, P, ci, cj);
+            }
         }
     }
 }
