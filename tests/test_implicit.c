@@ -717,6 +717,19 @@ static void refined_borders_stay_stable(void)
 
 /* ---- collisions ---- */
 
+/* The ball the sheets below are dropped on: radius 0.2 m, its top at z = 0. */
+static ash_result add_ball(ash_sheet *s)
+{
+    ash_body_desc b = ash_body_desc_default();
+    ash_shape sh;
+    memset(&sh, 0, sizeof sh);
+    sh.type = ASH_SHAPE_SPHERE;
+    sh.radius = 0.2;
+    b.shapes = &sh; b.shape_count = 1;
+    b.position[2] = -0.2;
+    return ash_add_body(s, &b, NULL);
+}
+
 /* The collision hook runs after each implicit step as after an explicit sub-step: a sheet
    dropped from 0.3 m onto a sphere (radius 0.2 m, top at z = 0) with refinement on, two solves
    per 1/60 s step, both rules. After 40 steps the material point over the top rests on it
@@ -727,8 +740,6 @@ static void implicit_collides_with_a_sphere(void)
     int rule;
     for (rule = 0; rule < 2; rule++) {
         ash_desc d = implicit_desc();
-        ash_body_desc b = ash_body_desc_default();
-        ash_shape sh;
         ash_sheet *s;
         double p[3];
         int k;
@@ -738,12 +749,7 @@ static void implicit_collides_with_a_sphere(void)
         d.thickness = 0.01;
         d.origin[0] = -0.5; d.origin[1] = -0.5; d.origin[2] = 0.3;
         ENSURE(make(&d, 0, &s));
-        memset(&sh, 0, sizeof sh);
-        sh.type = ASH_SHAPE_SPHERE;
-        sh.radius = 0.2;
-        b.shapes = &sh; b.shape_count = 1;
-        b.position[2] = -0.2;
-        ENSURE_OK(ash_add_body(s, &b, NULL));
+        ENSURE_OK(add_ball(s));
         for (k = 0; k < 40; k++) ENSURE_OK(ash_step(s));
         ENSURE(all_finite(s));
         ENSURE_OK(ash_sample(s, 0.5, 0.5, p, NULL));
@@ -776,8 +782,6 @@ static void implicit_contacts_hold_at_one_solve_per_step(void)
         for (rule = 0; rule < 2; rule++)
             for (trial = 0; trial < 3; trial++) {
                 ash_desc d = implicit_desc();
-                ash_body_desc b = ash_body_desc_default();
-                ash_shape sh;
                 ash_sheet *s;
                 double p[3], dx = 0, dy = 0;
                 int k, use_cg = SOLVERS == 1 ? 1 : cg;
@@ -792,12 +796,7 @@ static void implicit_contacts_hold_at_one_solve_per_step(void)
                 d.thickness = 0.01;
                 d.origin[0] = -0.5 + dx; d.origin[1] = -0.5 + dy; d.origin[2] = 0.3;
                 ENSURE(make(&d, use_cg, &s));
-                memset(&sh, 0, sizeof sh);
-                sh.type = ASH_SHAPE_SPHERE;
-                sh.radius = 0.2;
-                b.shapes = &sh; b.shape_count = 1;
-                b.position[2] = -0.2;
-                ENSURE_OK(ash_add_body(s, &b, NULL));
+                ENSURE_OK(add_ball(s));
                 for (k = 0; k < 60; k++) ENSURE_OK(ash_step(s));
                 ENSURE(all_finite(s));
                 ENSURE_OK(ash_sample(s, 0.5 - dx, 0.5 - dy, p, NULL)); /* the material point nearest the top */
