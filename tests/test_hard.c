@@ -71,19 +71,23 @@ static void refinement_everywhere(void)
     }
 }
 
-/* Repeated refinement at one spot up to the deepest supported level. */
+/* Repeated refinement at one spot up to the deepest supported level. The spot is the centre
+   mass of a 3 x 3 sheet, a level-0 mass with four cells around it like any interior one: the
+   claim is about the depth, not the sheet's size, and the library's grid is dense at the finest
+   level, so every level-0 cell costs 4^10 nodes (3 x 3: 4.2 million nodes, 1 s and 2.6 GB;
+   the 4 x 4 sheet this test used before: 9.4 million, 4 s and 4 GB). */
 static void repeated_refinement_at_one_spot(void)
 {
     ash_desc d = ash_desc_paper();
     ash_sheet *s;
     double emax;
     int l;
-    d.max_level = ASH_MAX_LEVEL; d.nx = d.ny = 4;
+    d.max_level = ASH_MAX_LEVEL; d.nx = d.ny = 3;
     d.substeps = 0; d.time_step = 1.0 / 600;
     d.adaptive = 0;
     d.integrator = ASH_SYMPLECTIC_EULER;
     ENSURE_OK(ash_create(&d, &s));
-    for (l = 1; l <= ASH_MAX_LEVEL; l++) ENSURE_OK(ash_refine_region(s, 1 / 3.0, 1 / 3.0, 1 / 3.0, 1 / 3.0, l));
+    for (l = 1; l <= ASH_MAX_LEVEL; l++) ENSURE_OK(ash_refine_region(s, 0.5, 0.5, 0.5, 0.5, l));
     test_note("one spot refined to level %d: %d points, grid room %d (%d nodes)", ASH_MAX_LEVEL,
               ash_get_stats(s).active_points, ash_get_stats(s).room, ash_get_stats(s).grid_nodes);
     ENSURE(ash_get_stats(s).room == ASH_MAX_LEVEL);
