@@ -27,6 +27,30 @@ static double kinetic(ash_sheet *s)
     return k;
 }
 
+/* The drop both box tests make: the sheet of d (max_level 2, and air drag 3/s to settle the
+   hanging flaps: dashpots do not damp swinging) starts 5 cm above a box of 0.5 x 0.5 x `top` m
+   under its centre and runs 150 steps. *worst gets the largest sphere overlap after any step,
+   *ke_late the largest kinetic energy in the last 30. */
+static ash_result drop_on_a_box(ash_desc d, double top, ash_sheet **out, double *worst, double *ke_late)
+{
+    ash_result r;
+    int k;
+    d.origin[0] = -0.5; d.origin[1] = -0.5; d.origin[2] = top + 0.05;
+    d.drag = 3.0;
+    d.max_level = 2;
+    *worst = *ke_late = 0;
+    if ((r = ash_create(&d, out)) != ASH_OK) return r;
+    if (add_box(*out, 0, 0, top / 2, 0.25, 0.25, top / 2, 0.6, 0.5) != 0) return ASH_ERR_RANGE;
+    for (k = 0; k < 150; k++) {
+        double p;
+        if ((r = ash_step(*out)) != ASH_OK) return r;
+        p = ash_max_penetration(*out);
+        if (p > *worst) *worst = p;
+        if (k >= 120 && kinetic(*out) > *ke_late) *ke_late = kinetic(*out);
+    }
+    return ASH_OK;
+}
+
 /* A sheet dropped on a box settles on it: never through it, no jitter afterwards. Run on an
    unrefined and on a uniformly refined (level 2) sheet, where every spring acts on both ends. */
 static void sheet_rests_on_a_box(void)
@@ -34,23 +58,12 @@ static void sheet_rests_on_a_box(void)
     int start;
     for (start = 0; start <= 2; start += 2) {
         ash_desc d = ash_desc_paper();
-        ash_sheet *s;
-        double worst = 0, ke_max_late = 0, top = 0.3, c[3];
-        int k;
-        d.origin[0] = -0.5; d.origin[1] = -0.5; d.origin[2] = top + 0.05;
-        d.drag = 3.0;        /* air drag settles the hanging flaps (dashpots do not damp swinging) */
-        d.max_level = 2;
+        ash_sheet *s = NULL;
+        double worst, ke_max_late, top = 0.3, c[3];
         d.start_level = start;
         d.adaptive = 0;
-        ENSURE_OK(ash_create(&d, &s));
-        ENSURE(add_box(s, 0, 0, top / 2, 0.25, 0.25, top / 2, 0.6, 0.5) == 0);
-        for (k = 0; k < 150; k++) {
-            double p;
-            ENSURE_OK(ash_step(s));
-            p = ash_max_penetration(s);
-            if (p > worst) worst = p;
-            if (k >= 120 && kinetic(s) > ke_max_late) ke_max_late = kinetic(s);
-        }
+        ENSURE_MSG(drop_on_a_box(d, top, &s, &worst, &ke_max_late) == ASH_OK, "level %d sheet: %s", start,
+                   s ? ash_last_error(s) : "ash_create failed");
         ENSURE_OK(ash_sample(s, 0.5, 0.5, c, NULL));
         test_note("level %d sheet: centre at z = %.4f (box top %.3f), max sphere overlap %.2g m (thickness %.3g), "
                   "kinetic energy in the last 30 steps <= %.3g J", start, c[2], top, worst, d.thickness, ke_max_late);
@@ -69,22 +82,11 @@ static void adaptive_sheet_on_a_box(void)
     int rule;
     for (rule = 0; rule < 2; rule++) {
         ash_desc d = ash_desc_paper();
-        ash_sheet *s;
-        double worst = 0, ke_max_late = 0, top = 0.3;
-        int k;
-        d.origin[0] = -0.5; d.origin[1] = -0.5; d.origin[2] = top + 0.05;
-        d.drag = 3.0;
-        d.max_level = 2;
+        ash_sheet *s = NULL;
+        double worst, ke_max_late;
         d.rule = (ash_rule)rule;
-        ENSURE_OK(ash_create(&d, &s));
-        ENSURE(add_box(s, 0, 0, top / 2, 0.25, 0.25, top / 2, 0.6, 0.5) == 0);
-        for (k = 0; k < 150; k++) {
-            double p;
-            ENSURE_OK(ash_step(s));
-            p = ash_max_penetration(s);
-            if (p > worst) worst = p;
-            if (k >= 120 && kinetic(s) > ke_max_late) ke_max_late = kinetic(s);
-        }
+        ENSURE_MSG(drop_on_a_box(d, 0.3, &s, &worst, &ke_max_late) == ASH_OK, "%s rule: %s", rule ? "consistent" : "paper",
+                   s ? ash_last_error(s) : "ash_create failed");
         test_note("%s rule, adaptive: %d points, max sphere overlap %.2g m, kinetic energy in the last 30 steps <= %.3g J "
                   "(uniform sheets: < 1e-3 J)", rule ? "consistent" : "paper", ash_get_stats(s).active_points, worst, ke_max_late);
         ENSURE(worst < 0.5 * d.thickness);
@@ -280,7 +282,7 @@ static void friction_on_a_slope(void)
         ash_desc d = ash_desc_paper();
         ash_sheet *s;
         ash_shape sh;
-        ash_body_desc b = ash_body_desc_default();
+        ash_body_desc b;
         double a = angles[t] * 3.14159265358979 / 180, c0[3], c1[3], moved;
         int k;
         d.nx = d.ny = 5;
@@ -289,11 +291,7 @@ static void friction_on_a_slope(void)
         d.axis_u[0] = cos(a); d.axis_u[2] = -sin(a); /* the sheet lies on the slope */
         d.origin[0] = -0.2 * cos(a); d.origin[1] = -0.2; d.origin[2] = 0.2 * sin(a) + d.thickness;
         ENSURE_OK(ash_create(&d, &s));
-        memset(&sh, 0, sizeof sh);
-        sh.type = ASH_SHAPE_PLANE;
-        /* plane normal (sin a, 0, cos a): rotate z by a about y */
-        sh.rotation[0] = cos(a); sh.rotation[2] = sin(a); sh.rotation[4] = 1; sh.rotation[6] = -sin(a); sh.rotation[8] = cos(a);
-        b.shapes = &sh; b.shape_count = 1;
+        b = test_plane_body(&sh, a); /* normal (sin a, 0, cos a) */
         b.friction_static = 0.5; b.friction_kinetic = 0.4; /* friction angle atan(0.5) = 26.6 deg */
         ENSURE_OK(ash_add_body(s, &b, NULL));
         ENSURE_OK(ash_sample(s, 0.5, 0.5, c0, NULL));

@@ -20,13 +20,7 @@ static double cp_dot(const double a[3], const double b[3]) { return a[0] * b[0] 
 static ash_result cp_add_slope(ash_sheet *s, double a, double mus, double muk, double e)
 {
     ash_shape sh;
-    ash_body_desc b = ash_body_desc_default();
-    memset(&sh, 0, sizeof sh);
-    sh.type = ASH_SHAPE_PLANE;
-    sh.rotation[0] = cos(a); sh.rotation[2] = sin(a); sh.rotation[4] = 1;
-    sh.rotation[6] = -sin(a); sh.rotation[8] = cos(a);
-    b.shapes = &sh;
-    b.shape_count = 1;
+    ash_body_desc b = test_plane_body(&sh, a);
     b.friction_static = mus;
     b.friction_kinetic = muk;
     b.restitution = e;
@@ -163,6 +157,18 @@ static double cp_mean_vz(const ash_sheet *s)
     return p[2] / ash_total_mass(s);
 }
 
+/* Makes d a flat unrefined sheet of n x n masses over size x size m, level at height z and
+   centred over the origin (the level plane's tests). */
+static void cp_level_sheet(ash_desc *d, int n, double size, double z)
+{
+    d->nx = d->ny = n;
+    d->size_x = d->size_y = size;
+    d->adaptive = 0;
+    d->max_level = 0;
+    d->origin[0] = d->origin[1] = -size / 2;
+    d->origin[2] = z;
+}
+
 /* A flat unrefined sheet (5 x 5, 0.3 m, no drag) falls h0 = 0.2 m onto a level plane; all its
    points strike at once, so no spring is strained and it bounces as one body. The impact
    speed is the largest downward mean speed before the first contact, the rebound speed the
@@ -177,22 +183,13 @@ static void restitution_returns_e_of_the_impact_speed(void)
         ash_desc d = ash_desc_paper();
         ash_sheet *s;
         ash_shape sh;
-        ash_body_desc b = ash_body_desc_default();
+        ash_body_desc b = test_plane_body(&sh, 0);
         double v_impact = 0, v_rebound = -1e300, ratio;
         int k, touched = 0;
-        d.nx = d.ny = 5;
-        d.size_x = d.size_y = 0.3;
-        d.adaptive = 0;
-        d.max_level = 0;
+        cp_level_sheet(&d, 5, 0.3, d.thickness + h0);
         d.drag = 0;
         d.time_step = 1.0 / 600;
-        d.origin[0] = d.origin[1] = -0.15;
-        d.origin[2] = d.thickness + h0;
         ENSURE_OK(ash_create(&d, &s));
-        memset(&sh, 0, sizeof sh);
-        sh.type = ASH_SHAPE_PLANE;
-        b.shapes = &sh;
-        b.shape_count = 1;
         b.restitution = es[t];
         ENSURE_OK(ash_add_body(s, &b, NULL));
         for (k = 0; k < 600; k++) { /* 1 s: the fall takes 0.2 s, an elastic rebound 0.4 s more */
@@ -225,23 +222,14 @@ static void resting_height_is_the_thickness(void)
         ash_desc d = ash_desc_paper();
         ash_sheet *s;
         ash_shape sh;
-        ash_body_desc b = ash_body_desc_default();
+        ash_body_desc b = test_plane_body(&sh, 0);
         ash_view v;
         double lo = 1e300, hi = -1e300, dt, tol;
         int k;
-        d.nx = d.ny = 6;
-        d.size_x = d.size_y = 0.5;
-        d.adaptive = 0;
-        d.max_level = 0;
+        cp_level_sheet(&d, 6, 0.5, th[t] + 0.01);
         d.drag = 2.0; /* settles the drop */
         d.thickness = th[t];
-        d.origin[0] = d.origin[1] = -0.25;
-        d.origin[2] = th[t] + 0.01;
         ENSURE_OK(ash_create(&d, &s));
-        memset(&sh, 0, sizeof sh);
-        sh.type = ASH_SHAPE_PLANE;
-        b.shapes = &sh;
-        b.shape_count = 1;
         ENSURE_OK(ash_add_body(s, &b, NULL));
         for (k = 0; k < 120; k++) ENSURE_OK(ash_step(s));
         v = ash_get_view(s);
@@ -274,24 +262,14 @@ static void level1_crease_splits_above_s_plus_ds_only(void)
             ash_desc d = ash_desc_paper();
             ash_sheet *s;
             ash_view v;
-            double tn = tan(cp_rad(bend[t])), ang;
+            double ang;
             int k, near = 0, far = 0, level1 = 0;
-            d.gravity[2] = 0;
             d.rule = (ash_rule)rule;
             d.start_level = 1;
             d.max_level = 2;
-            d.time_step = 1e-6;
-            d.substeps = 1;
-            ENSURE_OK(ash_create(&d, &s));
+            ENSURE_OK(test_bent_sheet(d, 0.5, bend[t], &s));
             v = ash_get_view(s);
-            for (k = 0; k < v.count; k++) {
-                double p[3], u, w;
-                ash_view_uv(&v, k, &u, &w);
-                if (v.level[v.index[k]] == 1) level1++;
-                p[0] = v.x[v.index[k]]; p[1] = v.y[v.index[k]];
-                p[2] = u > 0.5 ? (u - 0.5) * tn : 0;
-                ENSURE_OK(ash_set_point(s, k, p, NULL));
-            }
+            for (k = 0; k < v.count; k++) level1 += v.level[v.index[k]] == 1;
             ENSURE(level1 == v.count);
             ang = ash_max_crease_angle(s);
             ENSURE_NEAR(ang, bend[t], 1e-9);

@@ -93,20 +93,10 @@ static void split_condition_at_a_known_angle(void)
         ash_sheet *s;
         ash_view v;
         int k, refined_on_line = 0, refined_off_line = 0;
-        double ang, tan30 = tan(30 * 3.14159265358979 / 180);
-        d.gravity[2] = 0;
+        double ang;
         d.split_angle = S[t];
-        d.time_step = 1e-6;
-        d.substeps = 1;
-        ENSURE_OK(ash_create(&d, &s));
+        ENSURE_OK(test_bent_sheet(d, 5 / 9.0, 30, &s)); /* a 30 degree bend along u = 5/9 */
         v = ash_get_view(s);
-        for (k = 0; k < v.count; k++) {
-            double p[3], u, w;
-            ash_view_uv(&v, k, &u, &w);
-            p[0] = v.x[v.index[k]]; p[1] = v.y[v.index[k]];
-            p[2] = u > 5 / 9.0 ? (u - 5 / 9.0) * tan30 : 0; /* a 30 degree bend along u = 5/9 */
-            ash_set_point(s, k, p, NULL);
-        }
         ang = ash_max_crease_angle(s);
         ENSURE_NEAR(ang, 30.0, 1e-9);
         for (k = 0; k < v.count; k++) { /* point by point: 30 degrees on the bend line, 0 elsewhere */
