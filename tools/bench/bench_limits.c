@@ -527,6 +527,12 @@ static void substeps_case(sub_case *c, double cap_seconds, double long_seconds, 
     ashs_world_free(&w);
     ashs_free(sc);
     if (c->integrator == ASH_IMPLICIT_EULER) { snprintf(c->error, sizeof c->error, "implicit: no explicit stability limit"); return; }
+    if (d.air_density > 0 && (d.wind_drag > 0 || d.wind_lift > 0) &&
+        (d.wind_fn || d.wind[0] != 0 || d.wind[1] != 0 || d.wind[2] != 0)) { /* examples/flag.ini */
+        snprintf(c->error, sizeof c->error, "driven by wind: the wind does work on the sheet, so the energy test of "
+                 "stability does not apply");
+        return;
+    }
     search(c, &c->h[SHORT]);
     if (c->h[SHORT].smallest > 0 && c->h[LONG].steps > c->h[SHORT].steps) search_long(c, long_budget);
 }
