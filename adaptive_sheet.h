@@ -263,8 +263,8 @@
              pairs due at tau [>>multirate]; bending [>>bending]) and ash__point_update into
              the other buffer;
           b. ash__advance_clamps: clamped masses onto their paths or bodies;
-          c. ash__collide [>>collide]: bodies to the end of the sub-step, then points and thin
-             features against them;
+          c. ash__collide [>>collide]: bodies to the end of the sub-step, then points, thin
+             features, and round shapes' axes and box edges against them;
           d. ash__find_creases [>>step]: the split test (ash__creased [>>refine]) on the due
              masses, and feature refinement's candidates;
           e. ash__refine_batch: refines them (within the budget [>>budget]; ash__refine_node, regenerating the grid when it
