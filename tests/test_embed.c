@@ -493,6 +493,6 @@ TEST_SUITE(embed)
     TEST(flag_streams_downwind_in_gusts);
     TEST(force_hook_sees_normal_area_and_index);
     TEST(pins_on_a_host_body_follow_it);
-    TEST(budget_caps_points_and_time);
+    TEST_SLOW(budget_caps_points_and_time); /* 5 s, 18 s under ASan: the sanitizers' quick run skips it */
     TEST(find_point_is_the_nearest_in_metres);
 }

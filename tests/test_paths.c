@@ -60,5 +60,5 @@ static void thin_features_list_and_hash_agree(void)
 
 TEST_SUITE(paths)
 {
-    TEST(thin_features_list_and_hash_agree);
+    TEST_SLOW(thin_features_list_and_hash_agree); /* 4 s, 16 s under ASan */
 }
