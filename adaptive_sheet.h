@@ -2326,14 +2326,15 @@ static void ash__advance(ash_sheet *s, const int32_t *list, int n, int lmin, int
     s->stats.spring_evals += evals;
 }
 
-static void ash__pin_body_target(ash_sheet *s, const ash__clamp *cl, double t, double dtf, double p[3]);
+static void ash__pin_bodies_prepare(ash_sheet *s, double t, double dtf);
+static void ash__pin_body_target(const ash_sheet *s, const ash__clamp *cl, double p[3]);
 
 /* Where clamp or pin c is at t + dtf: on its body, on its path, or at its anchor. */
 static void ash__clamp_target(ash_sheet *s, int c, double t, double dtf, double p[3])
 {
     const ash__clamp *cl = &s->clamps[c];
     if (cl->body >= 0) {
-        ash__pin_body_target(s, cl, t, dtf, p);
+        ash__pin_body_target(s, cl, p);
     } else if (cl->path) {
         cl->path(cl->user, t + dtf, p);
         ash__note_garbage(s, p, 3, "the path of clamp or pin %d returned (%g, %g, %g) m at t = %g s", c, p[0], p[1], p[2], t + dtf);
@@ -2350,6 +2351,7 @@ static void ash__advance_clamps(ash_sheet *s, double t, double dtf)
     const ash__buf *a = &g->buf[s->cur];
     ash__buf *b = &g->buf[s->cur ^ 1];
     int c;
+    ash__pin_bodies_prepare(s, t, dtf);
     for (c = 0; c < s->nclamps; c++) {
         size_t i = ash__clamp_idx(g, &s->clamps[c]);
         double p[3];
@@ -3572,6 +3574,9 @@ struct ash__body {
     double ma, mm;               /* Section 5: unrefined and actual mass touching, this sub-step */
     int contacts, last_contacts; /* point and feature contacts this step, and in the last one */
     double impulse[3], last_impulse[3]; /* impulse the body gave the sheet, N s */
+    ash__bstate pin_end;         /* pins: the pose at the end of the sub-step, and its rotation */
+    double pin_R[9];
+    int pin_ready;               /* pin_end is this sub-step's */
 };
 typedef struct ash__body ash__body;
 
@@ -4153,18 +4158,32 @@ static void ash__body_advance(ash_sheet *s, ash__body *b, double t, double dtf)
     ash__body_pose(b, &b->b);
 }
 
-/* A pin on a body: its offset carried by the body's pose at t + dtf (from the pose at the
-   sub-step's start, as ash__body_advance will move it; a dynamic body's contact impulses of
-   this sub-step come after, so the pin follows them one sub-step late). */
-static void ash__pin_body_target(ash_sheet *s, const ash__clamp *cl, double t, double dtf, double p[3])
+/* The pose at t + dtf of every body that holds a pin, once per sub-step however many pins it
+   holds (from the pose at the sub-step's start, as ash__body_advance will move it; a dynamic
+   body's contact impulses of this sub-step come after, so its pins follow them one sub-step
+   late). */
+static void ash__pin_bodies_prepare(ash_sheet *s, double t, double dtf)
+{
+    int c;
+    for (c = 0; c < s->nbodies; c++) s->bodies[c].pin_ready = 0;
+    for (c = 0; c < s->nclamps; c++) {
+        ash__body *b;
+        if (s->clamps[c].body < 0) continue;
+        b = &s->bodies[s->clamps[c].body];
+        if (b->pin_ready) continue;
+        ash__body_end_state(s, b, t, dtf, &b->pin_end);
+        ash__quat_to_R(b->pin_end.q, b->pin_R);
+        b->pin_ready = 1;
+    }
+}
+
+/* A pin on a body: its offset carried by the pose ash__pin_bodies_prepare found. */
+static void ash__pin_body_target(const ash_sheet *s, const ash__clamp *cl, double p[3])
 {
     const ash__body *b = &s->bodies[cl->body];
-    ash__bstate e;
-    double R[9];
-    ash__body_end_state(s, b, t, dtf, &e);
-    ash__quat_to_R(e.q, R);
-    ash__mat_vec(R, cl->offset, p);
-    p[0] += e.pos[0]; p[1] += e.pos[1]; p[2] += e.pos[2];
+    ASH_ASSERT(b->pin_ready);
+    ash__mat_vec(b->pin_R, cl->offset, p);
+    p[0] += b->pin_end.pos[0]; p[1] += b->pin_end.pos[1]; p[2] += b->pin_end.pos[2];
 }
 
 /* World inverse inertia applied to a vector: R diag(1/I) R^T v. */
@@ -4691,11 +4710,10 @@ static double ash__segment_closest(const double p0[3], const double p1[3], const
    pose: the segment between its cap centres. */
 static void ash__shape_axis(const ash__shape *sh, const double R[9], const double pos[3], double a[3], double b[3])
 {
-    double zc[3], lc[3], ax[3];
+    double zc[3], ax[3];
     int k;
     for (k = 0; k < 3; k++) zc[k] = sh->R[3 * k + 2] * sh->hh; /* the shape's z axis in the body frame */
-    for (k = 0; k < 3; k++) lc[k] = sh->c[k];
-    ash__mat_vec(R, lc, a);
+    ash__mat_vec(R, sh->c, a);
     ash__mat_vec(R, zc, ax);
     for (k = 0; k < 3; k++) { a[k] += pos[k]; b[k] = a[k] + ax[k]; a[k] -= ax[k]; }
 }
@@ -6400,6 +6418,7 @@ static ash_result ash__imp_clamp_targets(ash_sheet *s, ash__implicit *im, double
         im->clamp = nc;
         im->clamp_cap = cap;
     }
+    ash__pin_bodies_prepare(s, t, h);
     for (c = 0; c < s->nclamps; c++) {
         size_t i = ash__clamp_idx(g, &s->clamps[c]);
         double p[3];
