@@ -127,6 +127,18 @@
      evaluated once per level-0 sub-step (implicit: per step) and is in the stability bound at
      |desc.wind| (not at the gusts' speed).
 
+     Self-collision (desc.self_collision; section >>self). The sheet's layers stay
+     desc.thickness apart and never pass through each other. desc.self_passes times a step (at
+     level-0 sub-step ends; implicit: every step) the surface of ash_get_mesh, each vertex a mix
+     of masses, is swept from where it was at the last pass: vertex-triangle and edge-edge
+     pairs nearer than the thickness are pushed apart with Coulomb friction between them
+     (desc.self_friction); pairs whose paths meet (the roots of the cubic of coplanarity) have
+     their approach removed; what still meets moves in impact zones (Provot; Bridson, Fedkiw and
+     Anderson 2002), which grow until nothing does. Every response is an impulse between the
+     two sides, so linear momentum is kept. Refinement does not move the surface (a new mass
+     starts on the old triangles, and a leaf fans round the middle of its diagonal), so a
+     sheet without crossings keeps none; coarsening keeps a patch near another layer.
+
      Pins. ash_clamp holds a level-0 mass; ash_pin holds any active point (by its index in
      ash_get_view, or found by (u, v) with ash_find_point) where it is or on a path;
      ash_pin_to_body attaches one to a body at an offset. Coarsening never removes a pinned
@@ -273,6 +285,9 @@
              sub-step when the finest level changed, under the consistent rule, or with a
              dynamic body, until no split condition holds;
         then the buffers swap and the bodies keep their new poses (ash__bodies_commit).
+        with desc.self_collision, at every desc.self_passes-th level-0 sub-step end (implicit:
+        after every step) ash__self_pass [>>self]: proximity, continuous collisions and impact
+        zones on the sheet's own surface since the last pass.
      3. ash__all_finite: a non-finite or runaway state rolls the step back (ash__rollback).
      4. With desc.coarsen ash__coarsen [>>coarsen]: calm counts, the look-ahead, removals
         (logged, so a failure can still roll the step back) and the momentum they owe; the
@@ -450,6 +465,11 @@ typedef struct ash_desc {
     ash_integrator integrator;  /*                                         (SYMPLECTIC_EULER) */
     int check_stability;        /* 1: refuse a step above the explicit bound       (1)      */
     double thickness;           /* collision radius of a point, m                  (0.005)  */
+    int self_collision;         /* 1: the sheet's layers keep thickness apart and never pass
+                                   through each other (THE MODEL, Self-collision)  (0)      */
+    double self_friction;       /* Coulomb coefficient between layers           (0.3)      */
+    int self_passes;            /* self-collision passes per step, at level-0 sub-step ends
+                                   spread evenly; 0: after every level-0 sub-step  (2)      */
     int max_points;             /* budget: refinement waits past this many active points
                                    (ash_stats.deferred); 0: no cap                  (0)      */
     double step_budget;         /* budget: refinement waits once a step has run this long
@@ -519,6 +539,7 @@ ASHDEF void ash_desc_set(ash_desc *desc, const ash_desc_field *f, const double v
 typedef struct ash_phase_times {
     double collision, dynamics, backup, refinement, total; /* seconds */
     double coarsening; /* seconds: the end-of-step flatness test and removals (desc.coarsen) */
+    double self_collision; /* seconds: the part of collision spent on the sheet's own layers */
 } ash_phase_times;
 
 typedef struct ash_stats {
@@ -545,6 +566,10 @@ typedef struct ash_stats {
        then removed calm patches after one calm step instead of coarsen_steps. */
     int64_t deferred, deferred_sum;
     int budget_bound;
+    /* Self-collision (desc.self_collision), last step: pairs pushed apart to the thickness,
+       pairs stopped from passing through, impact zones moved as one, and intervals whose zones
+       would not separate (every free mass was put back where the interval began). */
+    int64_t self_contacts, self_impacts, self_zones, self_freezes;
 } ash_stats;
 
 /* Zero-copy read-only view of the active points. index[k] is the grid index of the k-th active
@@ -954,6 +979,7 @@ static void ash__neumaier(ash__acc *a, double x)
 #define ASH__OUTSIDE 0xFEu
 #define ASH__FLAG_CLAMPED 1u
 #define ASH__FLAG_LOGGED 2u /* its level at the start of the call is in the undo log */
+#define ASH__FLAG_LAYERED 4u /* within 2 thickness of another layer of the sheet this step (>>self) */
 #define ASH__PI 3.14159265358979323846
 
 enum { ASH__DIRS = 8 };
@@ -1149,6 +1175,7 @@ struct ash_sheet {
     int feature_scan;        /* thin features: the list of near leaves up to this many, else
                                 the hash (ASH__FEATURE_SCAN; tests compare the two) */
     struct ash__bending *bend; /* bending pair coefficients (>>bending), NULL without bending */
+    struct ash__self *self;  /* self-collision scratch (>>self), NULL until used */
     double step_t0;          /* when this ash_step began (desc.clock), for desc.step_budget */
     char err[256];
     char garbage[160];       /* this step's first user callback that returned NaN or infinity */
@@ -5717,8 +5744,9 @@ static int ash__try_coarsen(ash_sheet *s, size_t p, const ash__buf *ahead, int *
     maxmove = sin(tol * ASH__PI / 180.0) * (s->hx < s->hy ? s->hx : s->hy) * ldexp(1.0, -lev);
     if (!ash__patch_of(s, p, lev, &pt) || !ash__patch_flat(s, b, p, lev, s->cos_unsplit)) return 0;
     if (ahead && !ash__patch_flat(s, ahead, p, lev, s->cos_tol)) return 0;
-    for (k = 0; k < pt.n; k++)
-        if (g->flags[pt.q[k]] & ASH__FLAG_CLAMPED) return 0; /* a pin keeps its point */
+    for (k = 0; k < pt.n; k++) /* a pin keeps its point; a layer near another keeps its shape */
+        if (g->flags[pt.q[k]] & (ASH__FLAG_CLAMPED | ASH__FLAG_LAYERED)) return 0;
+    if (g->flags[p] & ASH__FLAG_LAYERED) return 0;
     if ((g->flags[p] & ASH__FLAG_CLAMPED) || (!s->desc.coarsen_in_contact && ash__patch_touches(s, b, p, lev)) ||
         ash__patch_near_feature(s, b, p, lev))
         return 0;
@@ -7172,6 +7200,11 @@ static ash_result ash__implicit_advance(ash_sheet *s, double t, double h)
 static int ash__find_creases(ash_sheet *s, const int32_t *list, int n, int lmin);
 static ash_result ash__refine_batch(ash_sheet *s, ash__batch *bt, int *full);
 static double ash__now(const ash_sheet *s);
+/* From >>self, through >>step's ash__self_interval. */
+static ash_result ash__self_begin(ash_sheet *s);
+static ash_result ash__self_pass(ash_sheet *s, double dt);
+static ash_result ash__self_interval(ash_sheet *s, double dt);
+static void ash__self_free(ash_sheet *s);
 
 /* Total energy of the start state (for the track_energy test hook): refinement under either
    rule changes it by itself (new masses, re-lumped masses, split springs). */
@@ -7226,11 +7259,14 @@ static ash_result ash__implicit_step(ash_sheet *s)
 {
     int n, N = s->desc.substeps;
     double h = s->desc.time_step / N;
+    if (s->desc.self_collision && ash__self_begin(s) != ASH_OK)
+        return ash__imp_why(s, ASH_ERR_NOMEM, "out of memory for self-collision");
     for (n = 0; n < N; n++) {
         ash_result r = ash__implicit_substep(s, s->time + n * h, h);
         if (r != ASH_OK) return r;
         s->cur ^= 1;
         ash__bodies_commit(s);
+        if (ash__self_interval(s, h) != ASH_OK) return ash__imp_why(s, ASH_ERR_NOMEM, "out of memory for self-collision");
     }
     return ASH_OK;
 }
@@ -7255,6 +7291,15 @@ static int ash__find_creases(ash_sheet *s, const int32_t *list, int n, int lmin)
 }
 
 static double ash__now(const ash_sheet *s) { return s->desc.clock(s->desc.clock_user); }
+
+/* The end of a self-collision interval: the pass, and the start of the next interval. */
+static ash_result ash__self_interval(ash_sheet *s, double dt)
+{
+    ash_result r;
+    if (!s->desc.self_collision) return ASH_OK;
+    r = ash__self_pass(s, dt);
+    return r != ASH_OK ? r : ash__self_begin(s);
+}
 
 /* >>budget: desc.max_points and desc.step_budget. A batch that would not fit refines its
    candidates in order of priority while room lasts and defers the rest (they stay coarse for
@@ -7418,7 +7463,10 @@ static void ash__begin_stats(ash_sheet *s)
         s->bodies[q].contacts = 0;
         s->bodies[q].impulse[0] = s->bodies[q].impulse[1] = s->bodies[q].impulse[2] = 0;
     }
-    for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) s->g.touched[s->g.active[k]] = 0;
+    for (k = 0; k < s->level_start[ASH_MAX_LEVEL + 1]; k++) {
+        s->g.touched[s->g.active[k]] = 0;
+        s->g.flags[s->g.active[k]] &= (uint8_t)~ASH__FLAG_LAYERED;
+    }
     memset(&s->stats.step, 0, sizeof s->stats.step);
     s->stats.spring_evals = s->stats.substeps = s->stats.refinements = 0;
     s->stats.backups = s->stats.regenerations = 0;
@@ -7427,6 +7475,7 @@ static void ash__begin_stats(ash_sheet *s)
     s->stats.coarsen_energy = s->stats.coarsen_move = 0;
     s->stats.deferred = 0;
     s->stats.budget_bound = 0;
+    s->stats.self_contacts = s->stats.self_impacts = s->stats.self_zones = s->stats.self_freezes = 0;
 }
 
 static void ash__end_stats(ash_sheet *s, double t0)
@@ -7478,7 +7527,7 @@ static ash_result ash__refuse_garbage(ash_sheet *s)
 ASHDEF ash_result ash_step(ash_sheet *s)
 {
     double t0;
-    int64_t tau, end;
+    int64_t tau, end, last;
     ash_result r;
     if (!s) return ASH_ERR_NULL;
     ash__clear_error(s);
@@ -7498,7 +7547,11 @@ ASHDEF ash_result ash_step(ash_sheet *s)
         }
     }
     end = ash__integ(s)->multirate ? (int64_t)s->desc.substeps << s->desc.max_level : 0;
-    for (tau = 0; tau < end;) {
+    if (s->desc.self_collision && ash__self_begin(s) != ASH_OK) {
+        ash__rollback(s);
+        return ash__fail(s, ASH_ERR_NOMEM, "ash_step: out of memory for self-collision; the step was rolled back");
+    }
+    for (tau = 0, last = 0; tau < end;) {
         r = ash__substep(s, tau, s->time);
         if (r != ASH_OK && s->garbage[0]) return ash__refuse_garbage(s);
         if (r != ASH_OK) {
@@ -7509,6 +7562,16 @@ ASHDEF ash_result ash_step(ash_sheet *s)
         s->cur ^= 1;
         ash__bodies_commit(s);
         tau += (int64_t)1 << (s->desc.max_level - s->finest);
+        if (s->desc.self_collision && (tau & (((int64_t)1 << s->desc.max_level) - 1)) == 0) {
+            int64_t j = tau >> s->desc.max_level, every = s->desc.self_passes > 0 ?
+                (s->desc.substeps + s->desc.self_passes - 1) / s->desc.self_passes : 1;
+            if ((j % every == 0 || j == s->desc.substeps) &&
+                ash__self_interval(s, (double)(j - last) * s->desc.time_step / s->desc.substeps) != ASH_OK) {
+                ash__rollback(s);
+                return ash__fail(s, ASH_ERR_NOMEM, "ash_step: out of memory for self-collision; the step was rolled back");
+            }
+            if (j % every == 0 || j == s->desc.substeps) last = j;
+        }
     }
     if (s->garbage[0]) return ash__refuse_garbage(s);
     if (!ash__all_finite(s)) {
@@ -7623,6 +7686,12 @@ static const ash_desc_field ash__desc_fields[] = {
                "refuse a sub-step above the explicit stability bound"),
     ASH__FIELD(thickness, REAL, 0, 0, ASH__INF, 0, 1e3, "m", 0.005, 0, 0, NULL, "sheet", "thickness",
                "collision radius of a point"),
+    ASH__FIELD(self_collision, BOOL, 0, 0, 1, 0, 1, "", 0, 0, 0, NULL, "sheet", "self_collision",
+               "the sheet's layers keep desc.thickness apart and never pass through each other (needs thickness > 0)"),
+    ASH__FIELD(self_friction, REAL, 0, 0, ASH__INF, 0, 100, "", 0.3, 0, 0, NULL, "sheet", "self_friction",
+               "Coulomb friction coefficient between layers of the sheet"),
+    ASH__FIELD(self_passes, INT, 0, 0, 1000000, 0, 1000000, "", 2, 0, 0, NULL, "solver", "self_passes",
+               "self-collision passes per step at level-0 sub-step ends (implicit: every step); 0: after every level-0 sub-step"),
     ASH__FIELD(max_points, INT, 0, 0, 1e9, 0, 1e9, "", 0, 0, 0, NULL, "adaptivity", "max_points",
                "budget: refinement waits past this many active points; 0: no cap, else >= the start level's points"),
     ASH__FIELD(step_budget, REAL, 0, 0, ASH__INF, 0, 1e6, "s", 0, 0, 0, NULL, "adaptivity", "step_budget",
@@ -7790,6 +7859,9 @@ static ash_result ash__check_across(const ash_desc *d, char *msg, size_t cap)
     if (d->coarsen && !(d->unsplit_angle < d->split_angle))
         return ash__say(msg, cap, ASH_ERR_RANGE, "desc.unsplit_angle must be < desc.split_angle = %g deg with desc.coarsen on (got %g)",
                         d->split_angle, d->unsplit_angle);
+    if (d->self_collision && !(d->thickness > 0))
+        return ash__say(msg, cap, ASH_ERR_RANGE, "desc.thickness must be > 0 m with desc.self_collision on: it is the "
+                        "layers' distance (got %g)", d->thickness);
     if (!d->allocator.alloc != !d->allocator.free)
         return ash__say(msg, cap, ASH_ERR_NULL, "desc.allocator: alloc and free must both be set or both be NULL");
     if (d->max_points > 0) {
@@ -7928,6 +8000,7 @@ ASHDEF void ash_destroy(ash_sheet *s)
     if (!s) return;
     al = s->al;
     ash__implicit_free(s);
+    ash__self_free(s);
     if (s->bend) { ash__bend_free(&al, s->bend); ash__free(&al, s->bend, sizeof *s->bend); }
     ash__grid_free(&al, &s->g);
     ash__free(&al, s->snap_ij, sizeof(int32_t) * 2 * s->snap_cap);
@@ -8428,6 +8501,8 @@ typedef struct ash__mesh_ctx {
     int emit;           /* 0: count, 1: write into out */
     ash__mesh_out out;
     int32_t *ring;      /* boundary of one leaf (the grid's work: at least 4 (2^room + 1)^2 / 4) */
+    int32_t *node_of;   /* optional, emit: vertex -> grid index (self-collision, >>self) */
+    int32_t *centre_of; /* optional, emit: a fan centre's 4 corner vertices, 4 per centre */
 } ash__mesh_ctx;
 
 /* Collects the vertices on the boundary of leaf (i, j, lev) counter-clockwise from (i, j). */
@@ -8466,6 +8541,7 @@ static void ash__mesh_vertex(ash_sheet *s, ash__mesh_ctx *c, int i, int j, int l
     v = c->nverts++;
     c->vid[idx] = v;
     if (!c->emit) return;
+    if (c->node_of) c->node_of[v] = (int32_t)idx;
     ash__state_at(s, &g->buf[s->cur], i, j, st);
     p[0] = (float)st[0]; p[1] = (float)st[1]; p[2] = (float)st[2];
     ash__mesh_put(&c->out, v, p, (float)i / (float)(g->core_w - 1), (float)j / (float)(g->core_h - 1),
@@ -8498,8 +8574,10 @@ static void ash__mesh_leaf(ash_sheet *s, void *ctx, int i, int j, int lev)
         return;
     }
     {
-        /* a finer neighbour put points on this leaf's edges: fan around the leaf's centre, a
-           vertex bilinear in the corners, so no vertex sits on another triangle's edge */
+        /* a finer neighbour put points on this leaf's edges: fan around the middle of the
+           diagonal that cuts a leaf of 4 vertices, so the fan lies on the two triangles the
+           leaf had before its neighbour refined (no vertex sits on another triangle's edge,
+           and a refinement does not move the surface: >>self relies on it) */
         int ctr = c->nverts + c->ncentres;
         if (c->emit) {
             const ash__grid *g = &s->g;
@@ -8509,7 +8587,9 @@ static void ash__mesh_leaf(ash_sheet *s, void *ctx, int i, int j, int lev)
             ash__cell_corners(i, j, sp, ci, cj);
             for (q = 0; q < 4; q++) {
                 size_t corner = (size_t)c->vid[ash__idx(g, ci[q], cj[q])];
-                for (m = 0; m < 3; m++) p[m] += 0.25f * o->pos[corner * (size_t)o->ps + (size_t)m];
+                if (q % 2 == 0)
+                    for (m = 0; m < 3; m++) p[m] += 0.5f * o->pos[corner * (size_t)o->ps + (size_t)m];
+                if (c->centre_of) c->centre_of[4 * (size_t)c->ncentres + (size_t)q] = (int32_t)corner;
             }
             ash__mesh_put(o, ctr, p, ((float)i + 0.5f * (float)sp) / (float)(g->core_w - 1),
                           ((float)j + 0.5f * (float)sp) / (float)(g->core_h - 1), lev);
@@ -8718,6 +8798,969 @@ ASHDEF size_t ash_get_springs(const ash_sheet *s, ash_spring *out, size_t cap)
         }
     }
     return n;
+}
+
+/* >>self ------------------------------------------------------------------------------- */
+
+/* Self-collision (desc.self_collision). The layers of a sheet keep desc.thickness apart and
+   never pass through each other. It runs once per interval (each level-0 sub-step of the
+   explicit integrators, each step of implicit Euler) on the surface ash_get_mesh returns, each
+   of whose vertices is a mix of masses (a virtual corner, a fan centre). The positions at the
+   interval's start (x0) and end (x1) give every vertex a straight path; a mass born during the
+   interval starts where the coarse surface had its point.
+     1. Proximity (Bridson, Fedkiw and Anderson 2002). A vertex nearer than the thickness to a
+        triangle, or an edge to an edge, is pushed out to the thickness on the side it was on
+        at x0, its approaching normal velocity removed and Coulomb friction (desc.self_friction)
+        applied to the sliding one. Pairs closer than 2 thicknesses along the sheet are
+        neighbours, not layers: no fold of that thickness brings them nearer in space.
+     2. Continuous collision. Every vertex-triangle and edge-edge pair that shares no vertex is
+        tested along its paths (the roots of the cubic of coplanarity); a pair that meets has
+        its relative normal displacement removed. A few Gauss-Seidel sweeps.
+     3. Impact zones (Provot 1997, as Bridson et al. use them). What still meets merges its
+        masses into zones that move rigidly by translation over the interval (the mass-weighted
+        mean displacement and velocity), the zones growing until nothing meets; if they never
+        stop meeting, every mass goes back to x0. As x1 is reached from x0 along paths on
+        which no pair meets, an x0 without crossings gives an x1 without crossings.
+   Every response is an impulse between the two sides of a pair, shared among the masses
+   behind its vertices by weight over mass (a pinned mass takes none), so linear momentum is
+   kept to round-off; a zone keeps its linear momentum and loses its rotation. Coarsening keeps
+   every patch whose points came within 1.5 thicknesses of another layer in the step. */
+
+/* Pairs nearer than this many thicknesses are found (the broad phase's margin) and marked
+   as layers near each other; those nearer than one are pushed apart. */
+#define ASH__SELF_REACH 1.5
+/* No mass moves more than this many times its pair's correction (ash__self_apply). */
+#define ASH__SELF_LEVER 2.0
+
+/* Scratch of the pass, one row each: X(type, name, per). Grown on demand, kept for the next
+   pass, freed with the sheet. */
+#define ASH__SELF_ARRAYS(X) \
+    X(int32_t,  start_ij,  2) /* interval start: active masses' (i, j) at ASH_MAX_LEVEL */ \
+    X(double,   start_x,   3) /* and their positions */ \
+    X(uint32_t, seen,      1) /* grid node: the pass's stamp if it is in the start list */ \
+    X(int32_t,  start_of,  1) /* grid node: its row in the start list */ \
+    X(int32_t,  mid,       1) /* grid node: its mass k (active nodes) */ \
+    X(double,   mx0,       3) /* mass k: position at the start */ \
+    X(double,   minv,      1) /* mass k: 1 / mass, 0 if pinned */ \
+    X(int32_t,  zone,      1) /* mass k: impact zone (union-find parent), -1 none */ \
+    X(double,   zsum,      8) /* mass k as a zone's root: its sums (ash__self_move_zones) */ \
+    X(int32_t,  moved,     1) /* mass k: the last sweep that moved it */ \
+    X(uint8_t,  live,      1) /* triangle: a vertex's mass moved in the last sweep */ \
+    X(int32_t,  node_of,   1) /* vertex: grid node (fan centres: unused) */ \
+    X(int32_t,  centre_of, 4) /* fan centre: its 4 corner vertices */ \
+    X(float,    fpos,      3) /* the mesh walk's positions (unused) */ \
+    X(float,    fuv,       2) /* vertex: material coordinates in [0, 1] */ \
+    X(int32_t,  mix_start, 1) /* vertex: first of its masses in mix_k / mix_w (nv + 1) */ \
+    X(int32_t,  mix_k,     1) \
+    X(double,   mix_w,     1) \
+    X(double,   v0,        3) /* vertex: position at the start */ \
+    X(double,   v1,        3) /* vertex: position now (ash__self_refresh) */ \
+    X(uint32_t, tri,       3) /* triangles, as ash_get_mesh's */ \
+    X(uint8_t,  own,       1) /* triangle: bit k owns vertex k, bit 3 + k edge (k, k + 1) */ \
+    X(int32_t,  vown,      1) /* vertex: the first triangle that has it */ \
+    X(uint64_t, ekey,      1) /* edge hash: (lower vertex + 1) << 32 | upper vertex, 0 empty */ \
+    X(double,   box,       6) /* triangle: bounds of its paths */ \
+    X(int32_t,  clo,       3) /* triangle: lowest broad-phase cell */ \
+    X(int32_t,  chi,       3) /* and highest */ \
+    X(uint64_t, ecell,     1) /* broad phase entry: its cell */ \
+    X(int32_t,  etri,      1) /* and triangle, bucketed */ \
+    X(int32_t,  bstart,    1) /* bucket -> first entry (nbuckets + 1) */ \
+    X(uint64_t, tcell,     1) /* entries before bucketing */ \
+    X(int32_t,  ttri,      1)
+
+typedef struct ash__self {
+#define ASH__SELF_FIELD(type, name, per) type *name; size_t cap_##name;
+    ASH__SELF_ARRAYS(ASH__SELF_FIELD)
+#undef ASH__SELF_FIELD
+    int nstart, nm, nv, nverts, nt, nbuckets;
+    int32_t sweep;          /* sweeps of this pass; moved[k] == sweep - 1: k moved in the last one */
+    int unanswered;         /* pairs the continuous sweeps found meeting and could not answer */
+    uint32_t stamp;
+    double cell, lo[3], dt, th;
+} ash__self;
+
+static void ash__self_free(ash_sheet *s)
+{
+    ash__self *S = s->self;
+    if (!S) return;
+#define ASH__SELF_FREE(type, name, per) ash__free(&s->al, S->name, sizeof(type) * (per) * S->cap_##name);
+    ASH__SELF_ARRAYS(ASH__SELF_FREE)
+#undef ASH__SELF_FREE
+    ash__free(&s->al, S, sizeof *S);
+    s->self = NULL;
+}
+
+#define ASH__SELF_RESERVE(S, name, n, keep) \
+    ash__grow(&s->al, (void **)&(S)->name, &(S)->cap_##name, (size_t)(n), sizeof(*(S)->name), (size_t)(keep))
+
+static ash_result ash__self_get(ash_sheet *s)
+{
+    if (s->self) return ASH_OK;
+    s->self = (ash__self *)ash__alloc(&s->al, sizeof *s->self);
+    if (!s->self) return ASH_ERR_NOMEM;
+    memset(s->self, 0, sizeof *s->self);
+    return ASH_OK;
+}
+
+/* The start of an interval: the active masses, where they are. */
+static ash_result ash__self_begin(ash_sheet *s)
+{
+    const ash__grid *g = &s->g;
+    const ash__buf *b = &g->buf[s->cur];
+    int k, n = s->level_start[ASH_MAX_LEVEL + 1], sh = ASH_MAX_LEVEL - g->room;
+    ash__self *S;
+    if (ash__self_get(s) != ASH_OK) return ASH_ERR_NOMEM;
+    S = s->self;
+    S->nstart = 0; /* a failed grow leaves an empty list, never a stale one */
+    if (ASH__SELF_RESERVE(S, start_ij, 2 * (size_t)n, 0) || ASH__SELF_RESERVE(S, start_x, 3 * (size_t)n, 0))
+        return ASH_ERR_NOMEM;
+    for (k = 0; k < n; k++) {
+        size_t idx = (size_t)g->active[k];
+        int i, j;
+        ash__ij(g, idx, &i, &j);
+        S->start_ij[2 * k] = i << sh; S->start_ij[2 * k + 1] = j << sh;
+        S->start_x[3 * k] = b->x[idx]; S->start_x[3 * k + 1] = b->y[idx]; S->start_x[3 * k + 2] = b->z[idx];
+    }
+    S->nstart = n;
+    return ASH_OK;
+}
+
+/* Position of lattice point (i, j) at the interval's start: a mass of the start list where it
+   was; any other point on the surface as it was: an edge midpoint between its ends, a cell
+   centre midway along the cell's diagonal from its lower-left to its upper-right corner (the
+   diagonal that cuts the leaf into its two triangles). So a mass born during the interval
+   starts on the start's triangles, and the refined surface at the start is the coarse one;
+   the path from there to where the hanging-node rule put it is swept like any motion. Level 0
+   is always in the list, so this ends. */
+static void ash__self_x0_at(const ash_sheet *s, int i, int j, double out[3])
+{
+    const ash__self *S = s->self;
+    size_t idx = ash__idx(&s->g, i, j);
+    int n, k, pi[4], pj[4];
+    if (ash__active(&s->g, idx) && S->seen[idx] == S->stamp) {
+        const double *x = S->start_x + 3 * (size_t)S->start_of[idx];
+        out[0] = x[0]; out[1] = x[1]; out[2] = x[2];
+        return;
+    }
+    n = ash__parents(&s->g, i, j, pi, pj);
+    out[0] = out[1] = out[2] = 0;
+    for (k = 0; k < n; k += n / 2) {
+        double p[3];
+        ash__self_x0_at(s, pi[k], pj[k], p);
+        out[0] += 0.5 * p[0]; out[1] += 0.5 * p[1]; out[2] += 0.5 * p[2];
+    }
+}
+
+/* The masses: their start positions and inverse masses. */
+static ash_result ash__self_masses(ash_sheet *s)
+{
+    const ash__grid *g = &s->g;
+    ash__self *S = s->self;
+    int k, sh = ASH_MAX_LEVEL - g->room, nm = s->level_start[ASH_MAX_LEVEL + 1];
+    size_t seen_cap = S->cap_seen;
+    if (ASH__SELF_RESERVE(S, seen, g->nodes, 0)) return ASH_ERR_NOMEM;
+    if (S->cap_seen != seen_cap) { /* a new array: no node may look seen */
+        memset(S->seen, 0, sizeof(uint32_t) * S->cap_seen);
+        S->stamp = 0;
+    }
+    if (ASH__SELF_RESERVE(S, start_of, g->nodes, 0) ||
+        ASH__SELF_RESERVE(S, mid, g->nodes, 0) || ASH__SELF_RESERVE(S, mx0, 3 * (size_t)nm, 0) ||
+        ASH__SELF_RESERVE(S, minv, nm, 0) || ASH__SELF_RESERVE(S, zone, nm, 0) ||
+        ASH__SELF_RESERVE(S, zsum, 8 * (size_t)nm, 0) || ASH__SELF_RESERVE(S, moved, nm, 0))
+        return ASH_ERR_NOMEM;
+    if (++S->stamp == 0) { /* the stamp wrapped: no node may look seen */
+        memset(S->seen, 0, sizeof(uint32_t) * S->cap_seen);
+        S->stamp = 1;
+    }
+    for (k = 0; k < S->nstart; k++) {
+        size_t idx = ash__idx(g, S->start_ij[2 * k] >> sh, S->start_ij[2 * k + 1] >> sh);
+        S->seen[idx] = S->stamp;
+        S->start_of[idx] = k;
+    }
+    S->nm = nm;
+    for (k = 0; k < nm; k++) {
+        size_t idx = (size_t)g->active[k];
+        int i, j;
+        ash__ij(g, idx, &i, &j);
+        S->mid[idx] = k;
+        ash__self_x0_at(s, i, j, S->mx0 + 3 * k);
+        S->minv[k] = (g->flags[idx] & ASH__FLAG_CLAMPED) || !(g->mass[idx] > 0) ? 0.0 : 1.0 / g->mass[idx];
+        S->zone[k] = -1;
+        S->moved[k] = -1;
+    }
+    S->sweep = 0;
+    return ASH_OK;
+}
+
+static ash_result ash__self_push_mix(ash__self *S, ash_sheet *s, int *nmix, int32_t k, double w)
+{
+    int q;
+    for (q = S->mix_start[S->nv]; q < *nmix; q++)
+        if (S->mix_k[q] == k) { S->mix_w[q] += w; return ASH_OK; }
+    if (ASH__SELF_RESERVE(S, mix_k, *nmix + 1, *nmix) || ASH__SELF_RESERVE(S, mix_w, *nmix + 1, *nmix))
+        return ASH_ERR_NOMEM;
+    S->mix_k[*nmix] = k;
+    S->mix_w[*nmix] = w;
+    (*nmix)++;
+    return ASH_OK;
+}
+
+/* The surface: ash_get_mesh's triangles, each vertex's masses and start position. */
+static ash_result ash__self_surface(ash_sheet *s)
+{
+    ash__self *S = s->self;
+    ash__mesh_ctx c;
+    int v, q, m, nv, nmix = 0;
+    ash__mesh_init(s, &c);
+    ash__mesh_walk(s, &c);
+    S->nverts = c.nverts;
+    S->nv = c.nverts + c.ncentres;
+    S->nt = c.ntris;
+    if (ASH__SELF_RESERVE(S, node_of, S->nv, 0) || ASH__SELF_RESERVE(S, centre_of, 4 * (size_t)c.ncentres + 4, 0) ||
+        ASH__SELF_RESERVE(S, fpos, 3 * (size_t)S->nv, 0) || ASH__SELF_RESERVE(S, fuv, 2 * (size_t)S->nv, 0) ||
+        ASH__SELF_RESERVE(S, mix_start, (size_t)S->nv + 1, 0) || ASH__SELF_RESERVE(S, v0, 3 * (size_t)S->nv, 0) ||
+        ASH__SELF_RESERVE(S, tri, 3 * (size_t)S->nt, 0))
+        return ASH_ERR_NOMEM;
+    c.out.pos = S->fpos; c.out.uv = S->fuv; c.out.idx = S->tri;
+    c.out.ps = 3; c.out.us = 2;
+    c.node_of = S->node_of;
+    c.centre_of = S->centre_of;
+    ash__mesh_emit(s, &c);
+    nv = S->nv;
+    for (v = 0; v < nv; v++) {
+        ash__mix mx;
+        double *x0 = S->v0 + 3 * (size_t)v;
+        S->mix_start[v] = nmix;
+        S->nv = v; /* ash__self_push_mix merges within vertex v's entries */
+        mx.n = 0;
+        if (v < S->nverts) {
+            ash__mix_of(s, (size_t)S->node_of[v], &mx);
+            for (q = 0; q < mx.n; q++)
+                if (ash__self_push_mix(S, s, &nmix, S->mid[mx.idx[q]], mx.w[q])) return ASH_ERR_NOMEM;
+        } else {
+            for (m = 0; m < 4; m += 2) { /* the fan's centre: the middle of the leaf's diagonal */
+                int cv = S->centre_of[4 * (v - S->nverts) + m], e;
+                for (e = S->mix_start[cv]; e < S->mix_start[cv + 1]; e++)
+                    if (ash__self_push_mix(S, s, &nmix, S->mix_k[e], 0.5 * S->mix_w[e])) return ASH_ERR_NOMEM;
+            }
+        }
+        S->mix_start[v + 1] = nmix;
+        x0[0] = x0[1] = x0[2] = 0;
+        for (q = S->mix_start[v]; q < nmix; q++)
+            for (m = 0; m < 3; m++) x0[m] += S->mix_w[q] * S->mx0[3 * S->mix_k[q] + m];
+    }
+    S->nv = nv;
+    return ASH_OK;
+}
+
+/* Which triangle tests each vertex and each edge: the first that has it, so a pair of
+   primitives is tested once, from the pair of their owners. */
+static ash_result ash__self_owners(ash_sheet *s)
+{
+    ash__self *S = s->self;
+    size_t cap = 16, mask, t;
+    int k;
+    while (cap < 4 * (size_t)S->nt) cap *= 2;
+    if (ASH__SELF_RESERVE(S, own, S->nt, 0) || ASH__SELF_RESERVE(S, vown, S->nv, 0) || ASH__SELF_RESERVE(S, ekey, cap, 0))
+        return ASH_ERR_NOMEM;
+    mask = cap - 1;
+    memset(S->ekey, 0, sizeof(uint64_t) * cap);
+    for (k = 0; k < S->nv; k++) S->vown[k] = -1;
+    for (t = 0; t < (size_t)S->nt; t++) {
+        const uint32_t *tr = S->tri + 3 * t;
+        S->own[t] = 0;
+        for (k = 0; k < 3; k++) {
+            uint32_t a = tr[k], b = tr[(k + 1) % 3], lo = a < b ? a : b, hi = a < b ? b : a;
+            uint64_t key = ((uint64_t)lo + 1) << 32 | hi;
+            size_t h = (size_t)((key * 0x9E3779B97F4A7C15ull) >> 20) & mask;
+            if (S->vown[a] < 0) { S->vown[a] = (int32_t)t; S->own[t] |= (uint8_t)(1u << k); }
+            while (S->ekey[h] && S->ekey[h] != key) h = (h + 1) & mask;
+            if (!S->ekey[h]) { S->ekey[h] = key; S->own[t] |= (uint8_t)(8u << k); }
+        }
+    }
+    return ASH_OK;
+}
+
+/* Vertex v's position (with vel: and velocity) from its masses in buffer b. */
+static void ash__self_vertex(const ash_sheet *s, const ash__buf *b, int v, double x[3], double *vel)
+{
+    const ash__self *S = s->self;
+    int q;
+    x[0] = x[1] = x[2] = 0;
+    if (vel) vel[0] = vel[1] = vel[2] = 0;
+    for (q = S->mix_start[v]; q < S->mix_start[v + 1]; q++) {
+        size_t i = (size_t)s->g.active[S->mix_k[q]];
+        double w = S->mix_w[q];
+        x[0] += w * b->x[i]; x[1] += w * b->y[i]; x[2] += w * b->z[i];
+        if (vel) { vel[0] += w * b->vx[i]; vel[1] += w * b->vy[i]; vel[2] += w * b->vz[i]; }
+    }
+}
+
+/* The vertices' current positions into v1: at the start of each sweep, and for a pair's own
+   vertices after it moved them (a sweep that moved nothing saw only fresh positions). */
+static ash_result ash__self_refresh(ash_sheet *s, const ash__buf *b)
+{
+    ash__self *S = s->self;
+    int v;
+    if (ASH__SELF_RESERVE(S, v1, 3 * (size_t)S->nv, 0)) return ASH_ERR_NOMEM;
+    for (v = 0; v < S->nv; v++) ash__self_vertex(s, b, v, S->v1 + 3 * (size_t)v, NULL);
+    return ASH_OK;
+}
+
+/* --- broad phase: a hashed grid of the triangles' path bounds --- */
+
+static uint64_t ash__self_cell_key(const int c[3])
+{
+    return (uint64_t)(uint32_t)c[0] | (uint64_t)(uint32_t)c[1] << 21 | (uint64_t)(uint32_t)c[2] << 42;
+}
+
+static size_t ash__self_bucket(const ash__self *S, uint64_t key)
+{
+    return (size_t)((key * 0x9E3779B97F4A7C15ull) >> 24) % (size_t)S->nbuckets;
+}
+
+/* Bounds of every triangle's paths from x0 to the current x1, grown by the thickness, binned
+   in every cell they meet (a cell about the mean bound's size, at most 2^21 across). */
+static ash_result ash__self_broad(ash_sheet *s, const ash__buf *b)
+{
+    ash_result r = ash__self_refresh(s, b);
+    ash__self *S = s->self;
+    double sum = 0, lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+    size_t ne = 0, e;
+    int t, k, m, q;
+    if (r != ASH_OK) return r;
+    if (ASH__SELF_RESERVE(S, box, 6 * (size_t)S->nt, 0) || ASH__SELF_RESERVE(S, clo, 3 * (size_t)S->nt, 0) ||
+        ASH__SELF_RESERVE(S, chi, 3 * (size_t)S->nt, 0))
+        return ASH_ERR_NOMEM;
+    for (t = 0; t < S->nt; t++) {
+        double *bx = S->box + 6 * (size_t)t;
+        for (m = 0; m < 3; m++) { bx[m] = 1e300; bx[3 + m] = -1e300; }
+        for (k = 0; k < 3; k++) {
+            int v = (int)S->tri[3 * t + k];
+            double x[3];
+            const double *x0 = S->v0 + 3 * (size_t)v;
+            for (m = 0; m < 3; m++) x[m] = S->v1[3 * (size_t)v + m];
+            for (m = 0; m < 3; m++) {
+                double a = x0[m] < x[m] ? x0[m] : x[m], c = x0[m] < x[m] ? x[m] : x0[m];
+                if (a < bx[m]) bx[m] = a;
+                if (c > bx[3 + m]) bx[3 + m] = c;
+            }
+        }
+        if (!(bx[0] <= bx[3] && bx[1] <= bx[4] && bx[2] <= bx[5])) return ASH_ERR_NOT_FINITE; /* a NaN vertex */
+        for (m = 0; m < 3; m++) {
+            bx[m] -= 0.5 * ASH__SELF_REACH * S->th; bx[3 + m] += 0.5 * ASH__SELF_REACH * S->th;
+            sum += bx[3 + m] - bx[m];
+            if (bx[m] < lo[m]) lo[m] = bx[m];
+            if (bx[3 + m] > hi[m]) hi[m] = bx[3 + m];
+        }
+    }
+    if (!ash__finite(sum)) return ASH_ERR_NOT_FINITE;
+    S->cell = S->nt ? sum / (3.0 * S->nt) : 1.0;
+    for (m = 0; m < 3; m++) {
+        if ((hi[m] - lo[m]) / S->cell > 1048576.0) S->cell = (hi[m] - lo[m]) / 1048576.0;
+        S->lo[m] = lo[m];
+    }
+    if (!(S->cell > 0)) S->cell = 1.0;
+    for (;;) { /* a few large triangles among small ones: the cell grows until the bins fit */
+        double total = 0;
+        for (t = 0; t < S->nt; t++) {
+            const double *bx = S->box + 6 * (size_t)t;
+            double n = 1;
+            for (m = 0; m < 3; m++) {
+                S->clo[3 * t + m] = (int)floor((bx[m] - S->lo[m]) / S->cell);
+                S->chi[3 * t + m] = (int)floor((bx[3 + m] - S->lo[m]) / S->cell);
+                n *= S->chi[3 * t + m] - S->clo[3 * t + m] + 1;
+            }
+            total += n;
+        }
+        if (total <= 16.0 * S->nt + 1024) { ne = (size_t)total; break; }
+        S->cell *= 2;
+    }
+    S->nbuckets = 16;
+    while ((size_t)S->nbuckets < ne && S->nbuckets < (1 << 28)) S->nbuckets *= 2;
+    if (ASH__SELF_RESERVE(S, tcell, ne, 0) || ASH__SELF_RESERVE(S, ttri, ne, 0) || ASH__SELF_RESERVE(S, ecell, ne, 0) ||
+        ASH__SELF_RESERVE(S, etri, ne, 0) || ASH__SELF_RESERVE(S, bstart, (size_t)S->nbuckets + 1, 0))
+        return ASH_ERR_NOMEM;
+    memset(S->bstart, 0, sizeof(int32_t) * ((size_t)S->nbuckets + 1));
+    e = 0;
+    for (t = 0; t < S->nt; t++) {
+        int c[3];
+        const int32_t *a = S->clo + 3 * t, *z = S->chi + 3 * t;
+        for (c[2] = a[2]; c[2] <= z[2]; c[2]++)
+            for (c[1] = a[1]; c[1] <= z[1]; c[1]++)
+                for (c[0] = a[0]; c[0] <= z[0]; c[0]++) {
+                    S->tcell[e] = ash__self_cell_key(c);
+                    S->ttri[e++] = t;
+                    S->bstart[ash__self_bucket(S, S->tcell[e - 1]) + 1]++;
+                }
+    }
+    for (q = 0; q < S->nbuckets; q++) S->bstart[q + 1] += S->bstart[q];
+    for (e = 0; e < ne; e++) {
+        size_t h = ash__self_bucket(S, S->tcell[e]);
+        S->ecell[S->bstart[h]] = S->tcell[e];
+        S->etri[S->bstart[h]++] = S->ttri[e];
+    }
+    for (q = S->nbuckets; q > 0; q--) S->bstart[q] = S->bstart[q - 1];
+    S->bstart[0] = 0;
+    return ASH_OK;
+}
+
+/* --- the pairs of primitives --- */
+
+/* A pair's relative position as sum a[k] vertex[v[k]]: a vertex and a triangle (1, -w0, -w1,
+   -w2) or two edges ((1 - sa), sa, -(1 - tb), -tb). */
+typedef struct ash__self_pair { int v[4]; double a[4]; } ash__self_pair;
+
+enum { ASH__SELF_PROX, ASH__SELF_CCD, ASH__SELF_DETECT };
+
+/* The impulse of a pair: the relative position changes by dx and the relative velocity by dv,
+   each mass taking its weight over its mass of it. */
+static void ash__self_apply(ash_sheet *s, ash__buf *b, const ash__self_pair *p, const double dx[3], const double dv[3])
+{
+    ash__self *S = s->self;
+    int32_t k[128] = {0};
+    double beta[128] = {0}, W = 0, scale = 1;
+    int n = 0, c, q;
+    for (c = 0; c < 4; c++)
+        for (q = S->mix_start[p->v[c]]; q < S->mix_start[p->v[c] + 1]; q++) {
+            int r = ash__merge_weight(k, beta, n, 128, (size_t)S->mix_k[q], p->a[c] * S->mix_w[q]);
+            if (r >= 0) n = r;
+        }
+    for (q = 0; q < n; q++) W += beta[q] * beta[q] * S->minv[k[q]];
+    if (!(W > 0)) return;
+    /* a vertex made mostly of pinned masses would throw its few free ones by 1 / weight: the
+       impulse shrinks (all of it, so momentum is still kept) until no mass moves more than
+       ASH__SELF_LEVER times the pair; the next sweep, or a zone, does the rest */
+    for (q = 0; q < n; q++) {
+        double f = fabs(beta[q]) * S->minv[k[q]] / W;
+        if (f * scale > ASH__SELF_LEVER) scale = ASH__SELF_LEVER / f;
+    }
+    for (q = 0; q < n; q++) {
+        double f = scale * beta[q] * S->minv[k[q]] / W;
+        size_t i = (size_t)s->g.active[k[q]];
+        if (f == 0) continue;
+        S->moved[k[q]] = S->sweep;
+        ash__pending_fold(b, i);
+        b->x[i] += f * dx[0]; b->y[i] += f * dx[1]; b->z[i] += f * dx[2];
+        b->vx[i] += f * dv[0]; b->vy[i] += f * dv[1]; b->vz[i] += f * dv[2];
+    }
+    for (c = 0; c < 4; c++) ash__self_vertex(s, b, p->v[c], S->v1 + 3 * (size_t)p->v[c], NULL);
+}
+
+/* Relative position (and velocity) of a pair in buffer b, or at the start (b NULL). */
+static void ash__self_relative(const ash_sheet *s, const ash__buf *b, const ash__self_pair *p, double r[3], double *vr)
+{
+    int c, m;
+    r[0] = r[1] = r[2] = 0;
+    if (vr) vr[0] = vr[1] = vr[2] = 0;
+    for (c = 0; c < 4; c++) {
+        double x[3], v[3];
+        if (b) ash__self_vertex(s, b, p->v[c], x, vr ? v : NULL);
+        else for (m = 0; m < 3; m++) x[m] = s->self->v0[3 * (size_t)p->v[c] + m];
+        for (m = 0; m < 3; m++) {
+            r[m] += p->a[c] * x[m];
+            if (vr) vr[m] += p->a[c] * v[m];
+        }
+    }
+}
+
+/* Marks the masses of a pair as near another layer (coarsening keeps them). */
+static void ash__self_mark(ash_sheet *s, const ash__self_pair *p)
+{
+    const ash__self *S = s->self;
+    int c, q;
+    for (c = 0; c < 4; c++)
+        for (q = S->mix_start[p->v[c]]; q < S->mix_start[p->v[c] + 1]; q++)
+            s->g.flags[s->g.active[S->mix_k[q]]] |= ASH__FLAG_LAYERED;
+}
+
+/* Distance in metres along the flat sheet between point p and segment a-b (material coordinates). */
+static double ash__self_uv_seg(const ash_sheet *s, const float *p, const float *a, const float *b)
+{
+    double px = (p[0] - a[0]) * s->desc.size_x, py = (p[1] - a[1]) * s->desc.size_y;
+    double ex = (b[0] - a[0]) * s->desc.size_x, ey = (b[1] - a[1]) * s->desc.size_y, l2 = ex * ex + ey * ey, t = 0;
+    if (l2 > 0) { t = (px * ex + py * ey) / l2; t = t < 0 ? 0 : t > 1 ? 1 : t; }
+    px -= t * ex; py -= t * ey;
+    return sqrt(px * px + py * py);
+}
+
+/* Are these primitives neighbours along the sheet (nearer than 2 thicknesses)? v[0..np) one
+   side, v[np..4) the other: the least distance from a vertex of one to an edge of the other. */
+static int ash__self_neighbours(const ash_sheet *s, const int v[4], int np)
+{
+    const float *uv = s->self->fuv;
+    double lim = 2 * s->self->th, d = HUGE_VAL;
+    int a, b;
+    for (a = 0; a < 4; a++) {
+        int lo = a < np ? np : 0, hi = a < np ? 4 : np, n = hi - lo;
+        for (b = 0; b < n; b++) {
+            double e = ash__self_uv_seg(s, uv + 2 * v[a], uv + 2 * v[lo + b], uv + 2 * v[lo + (b + 1) % n]);
+            if (e < d) d = e;
+        }
+    }
+    return d < lim;
+}
+
+/* Closest point of triangle (a, b, c) to p: barycentric weights w (Ericson's regions). */
+static void ash__self_closest_tri(const double p[3], const double a[3], const double b[3], const double c[3], double w[3])
+{
+    double ab[3], ac[3], ap[3], bp[3], cp[3], d1, d2, d3, d4, d5, d6, va, vb, vc, den;
+    int k;
+    for (k = 0; k < 3; k++) { ab[k] = b[k] - a[k]; ac[k] = c[k] - a[k]; ap[k] = p[k] - a[k]; }
+    d1 = ash__dot(ab, ap); d2 = ash__dot(ac, ap);
+    if (d1 <= 0 && d2 <= 0) { w[0] = 1; w[1] = w[2] = 0; return; }
+    for (k = 0; k < 3; k++) bp[k] = p[k] - b[k];
+    d3 = ash__dot(ab, bp); d4 = ash__dot(ac, bp);
+    if (d3 >= 0 && d4 <= d3) { w[1] = 1; w[0] = w[2] = 0; return; }
+    vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) { double v = d1 / (d1 - d3); w[0] = 1 - v; w[1] = v; w[2] = 0; return; }
+    for (k = 0; k < 3; k++) cp[k] = p[k] - c[k];
+    d5 = ash__dot(ab, cp); d6 = ash__dot(ac, cp);
+    if (d6 >= 0 && d5 <= d6) { w[2] = 1; w[0] = w[1] = 0; return; }
+    vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) { double v = d2 / (d2 - d6); w[0] = 1 - v; w[2] = v; w[1] = 0; return; }
+    va = d3 * d6 - d5 * d4;
+    if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
+        double v = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        w[1] = 1 - v; w[2] = v; w[0] = 0;
+        return;
+    }
+    den = va + vb + vc;
+    if (!(den > 0)) { w[0] = 1; w[1] = w[2] = 0; return; }
+    w[1] = vb / den; w[2] = vc / den; w[0] = 1 - w[1] - w[2];
+}
+
+/* The pair's closest points in positions X (4 points, X[0..np) one side): its weights into p,
+   the squared distance returned. */
+static double ash__self_closest(double X[4][3], int np, ash__self_pair *p)
+{
+    double r[3];
+    int k, m;
+    if (np == 1) {
+        double w[3];
+        ash__self_closest_tri(X[0], X[1], X[2], X[3], w);
+        p->a[0] = 1; p->a[1] = -w[0]; p->a[2] = -w[1]; p->a[3] = -w[2];
+    } else {
+        double sa, tb;
+        ash__segment_closest(X[0], X[1], X[2], X[3], &sa, &tb);
+        p->a[0] = 1 - sa; p->a[1] = sa; p->a[2] = -(1 - tb); p->a[3] = -tb;
+    }
+    for (m = 0; m < 3; m++) {
+        r[m] = 0;
+        for (k = 0; k < 4; k++) r[m] += p->a[k] * X[k][m];
+    }
+    return ash__dot(r, r);
+}
+
+/* The unit normal of a pair in positions X: the triangle's, or the two edges' cross product;
+   0 if degenerate. */
+static int ash__self_normal(double X[4][3], int np, double n[3])
+{
+    double e1[3], e2[3], len;
+    int m;
+    for (m = 0; m < 3; m++) {
+        e1[m] = np == 1 ? X[2][m] - X[1][m] : X[1][m] - X[0][m];
+        e2[m] = np == 1 ? X[3][m] - X[1][m] : X[3][m] - X[2][m];
+    }
+    ash__cross(e1, e2, n);
+    len = ash__norm(n);
+    if (!(len > 1e-300)) return 0;
+    for (m = 0; m < 3; m++) n[m] /= len;
+    return 1;
+}
+
+/* Proximity of one pair at the end of the interval (step 1). */
+static int ash__self_proximity(ash_sheet *s, ash__buf *b, ash__self_pair *p, int np)
+{
+    ash__self *S = s->self;
+    double X[4][3], X0[4][3], r[3], r0[3], vr[3], n[3], d2, gap, dx[3], dv[3], vn, jn, vt[3], lt, th = S->th;
+    int k, m;
+    for (k = 0; k < 4; k++)
+        for (m = 0; m < 3; m++) { X[k][m] = S->v1[3 * (size_t)p->v[k] + m]; X0[k][m] = S->v0[3 * (size_t)p->v[k] + m]; }
+    for (m = 0; m < 3; m++) { /* the two sides' bounds, ASH__SELF_REACH thicknesses apart at most */
+        double alo = X[0][m], ahi = X[0][m], blo = X[np][m], bhi = X[np][m];
+        for (k = 1; k < np; k++) { if (X[k][m] < alo) alo = X[k][m]; if (X[k][m] > ahi) ahi = X[k][m]; }
+        for (k = np + 1; k < 4; k++) { if (X[k][m] < blo) blo = X[k][m]; if (X[k][m] > bhi) bhi = X[k][m]; }
+        if (alo > bhi + ASH__SELF_REACH * th || blo > ahi + ASH__SELF_REACH * th) return 0;
+    }
+    d2 = ash__self_closest(X, np, p);
+    if (!(d2 < ASH__SELF_REACH * ASH__SELF_REACH * th * th)) return 0;
+    /* only a vertex over a triangle's inside, or two edges nearest at inner points: the
+       others are some other pair's inside case, and their slanted directions would rub the
+       layers against each other with no friction to ask for it */
+    if (np == 1 ? !(p->a[1] < 0 && p->a[2] < 0 && p->a[3] < 0) : !(p->a[0] > 0 && p->a[1] > 0 && p->a[2] < 0 && p->a[3] < 0))
+        return 0;
+    if (ash__self_neighbours(s, p->v, np)) return 0;
+    ash__self_mark(s, p);
+    ash__self_relative(s, b, p, r, vr);
+    ash__self_relative(s, NULL, p, r0, NULL);
+    /* the side the pair was on at the start: along the start's normal, or the separation
+       itself when that is degenerate or edge-on */
+    if (ash__self_normal(X0, np, n) && fabs(ash__dot(r0, n)) > 1e-3 * ash__norm(r0)) {
+        double sg = ash__dot(r0, n) < 0 ? -1.0 : 1.0, len = sqrt(d2);
+        for (m = 0; m < 3; m++) n[m] *= sg;
+        if (len > 1e-9 * th && ash__dot(r, n) > 0)
+            for (m = 0; m < 3; m++) n[m] = r[m] / len; /* still on its side: apart along the gap */
+    } else {
+        double len = ash__norm(r0);
+        if (!(len > 0)) return 0;
+        for (m = 0; m < 3; m++) n[m] = r0[m] / len;
+    }
+    gap = ash__dot(r, n);
+    vn = ash__dot(vr, n);
+    /* nearer than the thickness: out to it, and no approach; nearer than it will be by the
+       next pass at this speed: only as fast as reaches it then (a layer resting on another
+       under gravity stays in contact, so its friction acts at every pass) */
+    jn = (gap < th ? 0.0 : (th - gap) / S->dt) - vn;
+    if (!(gap < th) && !(jn > 0)) return 0;
+    if (jn < 0) jn = 0;
+    for (m = 0; m < 3; m++) dx[m] = (gap < th ? th - gap : 0.0) * n[m];
+    for (m = 0; m < 3; m++) { dv[m] = jn * n[m]; vt[m] = vr[m] - vn * n[m]; }
+    lt = ash__norm(vt);
+    if (lt > 0) {
+        /* Coulomb: the push out counts in the normal impulse as the speed it stands for */
+        double jt = s->desc.self_friction * (jn + (gap < th ? (th - gap) / S->dt : 0.0)), f = jt >= lt ? 1.0 : jt / lt;
+        for (m = 0; m < 3; m++) dv[m] -= f * vt[m];
+    }
+    ash__self_apply(s, b, p, dx, dv);
+    s->stats.self_contacts++;
+    return 1;
+}
+
+static double ash__self_cubic(const double c[4], double t) { return ((c[3] * t + c[2]) * t + c[1]) * t + c[0]; }
+
+/* The cubic of coplanarity det[X1 - X0, X2 - X0, X3 - X0] of four points moving from X0s to
+   X1s: coefficients of t^0 .. t^3. */
+static void ash__self_coplanar(double A[4][3], double B[4][3], double c[4])
+{
+    double a0[3], b0[3], c0[3], ad[3], bd[3], cd[3], x00[3], x0d[3], xd0[3], xdd[3];
+    int m;
+    for (m = 0; m < 3; m++) {
+        a0[m] = A[1][m] - A[0][m]; b0[m] = A[2][m] - A[0][m]; c0[m] = A[3][m] - A[0][m];
+        ad[m] = (B[1][m] - B[0][m]) - a0[m]; bd[m] = (B[2][m] - B[0][m]) - b0[m]; cd[m] = (B[3][m] - B[0][m]) - c0[m];
+    }
+    ash__cross(a0, b0, x00); ash__cross(a0, bd, x0d); ash__cross(ad, b0, xd0); ash__cross(ad, bd, xdd);
+    for (m = 0; m < 3; m++) x0d[m] += xd0[m];
+    c[0] = ash__dot(x00, c0);
+    c[1] = ash__dot(x00, cd) + ash__dot(x0d, c0);
+    c[2] = ash__dot(x0d, cd) + ash__dot(xdd, c0);
+    c[3] = ash__dot(xdd, cd);
+}
+
+/* The earliest time in [0, 1] at which the pair (positions X0 at the start, X1 at the end)
+   is coplanar and within delta; -1 if none. Roots are bracketed between the cubic's
+   turning points and bisected. */
+static double ash__self_meet(double X0[4][3], double X1[4][3], int np, double delta, ash__self_pair *p)
+{
+    double c[4], t[4], disc, qa, qb, qc;
+    int nt = 0, k, it, m, side;
+    ash__self_coplanar(X0, X1, c); /* any order of the four points: only the sign changes */
+    t[nt++] = 0;
+    qa = 3 * c[3]; qb = 2 * c[2]; qc = c[1];
+    if (fabs(qa) > 0) {
+        disc = qb * qb - 4 * qa * qc;
+        if (disc >= 0) {
+            /* the stable pair of roots: a nearly quadratic cubic (qa tiny) must not lose the
+               turning point between two roots to cancellation */
+            double q = -0.5 * (qb + (qb < 0 ? -sqrt(disc) : sqrt(disc))), r1 = q / qa, r2 = q != 0 ? qc / q : r1;
+            if (r1 > r2) { double x = r1; r1 = r2; r2 = x; }
+            if (r1 > 0 && r1 < 1) t[nt++] = r1;
+            if (r2 > 0 && r2 < 1 && r2 != r1) t[nt++] = r2;
+        }
+    } else if (fabs(qb) > 0) {
+        double r1 = -qc / qb;
+        if (r1 > 0 && r1 < 1) t[nt++] = r1;
+    }
+    t[nt++] = 1;
+    for (k = 0; k + 1 < nt; k++) {
+        double lo = t[k], hi = t[k + 1], flo = ash__self_cubic(c, lo), fhi = ash__self_cubic(c, hi), tm;
+        double X[4][3];
+        if (flo * fhi > 0) continue;
+        /* the root of a monotone piece: regula falsi with the Illinois halving, to 1e-10 */
+        for (it = 0, side = 0; it < 60 && flo != 0 && fhi != 0 && hi - lo > 1e-10; it++) {
+            double mid = (lo * fhi - hi * flo) / (fhi - flo), fm;
+            if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
+            fm = ash__self_cubic(c, mid);
+            if (fm == 0) { lo = hi = mid; flo = 0; break; }
+            if ((fm < 0) == (flo < 0)) { lo = mid; flo = fm; if (side == -1) fhi *= 0.5; side = -1; }
+            else { hi = mid; fhi = fm; if (side == 1) flo *= 0.5; side = 1; }
+        }
+        tm = flo == 0 ? lo : fhi == 0 ? hi : 0.5 * (lo + hi);
+        for (it = 0; it < 4; it++)
+            for (m = 0; m < 3; m++) X[it][m] = X0[it][m] + tm * (X1[it][m] - X0[it][m]);
+        if (ash__self_closest(X, np, p) < delta * delta) return tm;
+    }
+    return -1;
+}
+
+static int ash__self_find(ash__self *S, int k)
+{
+    while (S->zone[k] != k) { S->zone[k] = S->zone[S->zone[k]]; k = S->zone[k]; }
+    return k;
+}
+
+/* Puts the masses of a pair into one impact zone. */
+static void ash__self_merge(ash_sheet *s, const ash__self_pair *p)
+{
+    ash__self *S = s->self;
+    int c, q, root = -1;
+    for (c = 0; c < 4; c++)
+        for (q = S->mix_start[p->v[c]]; q < S->mix_start[p->v[c] + 1]; q++) {
+            int k = S->mix_k[q], r;
+            if (S->zone[k] < 0) S->zone[k] = k;
+            r = ash__self_find(S, k);
+            if (root < 0) root = r;
+            else if (r != root) S->zone[r] = root;
+        }
+}
+
+/* Are all the masses of a pair in one impact zone already (then it moves as one piece)? */
+static int ash__self_one_zone(ash__self *S, const ash__self_pair *p)
+{
+    int c, q, root = -1;
+    for (c = 0; c < 4; c++)
+        for (q = S->mix_start[p->v[c]]; q < S->mix_start[p->v[c] + 1]; q++) {
+            int k = S->mix_k[q], r;
+            if (S->zone[k] < 0) return 0;
+            r = ash__self_find(S, k);
+            if (root >= 0 && r != root) return 0;
+            root = r;
+        }
+    return 1;
+}
+
+/* A pair along its paths (steps 2 and 3): returns 1 if it meets. CCD answers it, DETECT
+   merges its masses into a zone. */
+static int ash__self_continuous(ash_sheet *s, ash__buf *b, ash__self_pair *p, int np, int mode)
+{
+    ash__self *S = s->self;
+    double X0[4][3], X1[4][3], Xt[4][3], lo[3], hi[3], t, n[3], r0[3], r1[3], dx[3], dv[3], dn, delta;
+    int k, m;
+    for (m = 0; m < 3; m++) { lo[m] = 1e300; hi[m] = -1e300; }
+    for (k = 0; k < 4; k++)
+        for (m = 0; m < 3; m++) { X1[k][m] = S->v1[3 * (size_t)p->v[k] + m]; X0[k][m] = S->v0[3 * (size_t)p->v[k] + m]; }
+    /* bounds of the two sides' paths must meet */
+    for (k = 0; k < 4; k++) {
+        int side = k >= np;
+        for (m = 0; m < 3; m++) {
+            double a = X0[k][m] < X1[k][m] ? X0[k][m] : X1[k][m], c = X0[k][m] < X1[k][m] ? X1[k][m] : X0[k][m];
+            if (!side) { if (a < lo[m]) lo[m] = a; if (c > hi[m]) hi[m] = c; }
+        }
+    }
+    delta = 0.05 * S->th;
+    for (m = 0; m < 3; m++) {
+        double a = 1e300, c = -1e300;
+        for (k = np; k < 4; k++) {
+            double u = X0[k][m] < X1[k][m] ? X0[k][m] : X1[k][m], w = X0[k][m] < X1[k][m] ? X1[k][m] : X0[k][m];
+            if (u < a) a = u;
+            if (w > c) c = w;
+        }
+        if (a > hi[m] + delta || c < lo[m] - delta) return 0;
+    }
+    {
+        /* a pair's distance changes by at most twice its largest vertex displacement: one that
+           starts farther apart than that cannot meet */
+        double mv = 0, d0;
+        for (k = 0; k < 4; k++) {
+            double e[3], l2;
+            for (m = 0; m < 3; m++) e[m] = X1[k][m] - X0[k][m];
+            l2 = ash__dot(e, e);
+            if (l2 > mv) mv = l2;
+        }
+        d0 = sqrt(ash__self_closest(X0, np, p));
+        if (d0 > 2 * sqrt(mv) + delta) return 0;
+    }
+    if (mode == ASH__SELF_DETECT && ash__self_one_zone(S, p)) return 0;
+    t = ash__self_meet(X0, X1, np, delta, p);
+    if (t < 0) return 0;
+    if (mode == ASH__SELF_DETECT) { ash__self_merge(s, p); return 1; }
+    /* CCD: a pair that meets while separating has nothing to answer */
+    for (k = 0; k < 4; k++)
+        for (m = 0; m < 3; m++) Xt[k][m] = X0[k][m] + t * (X1[k][m] - X0[k][m]);
+    ash__self_relative(s, NULL, p, r0, NULL);
+    ash__self_relative(s, b, p, r1, NULL);
+    if (!ash__self_normal(Xt, np, n)) {
+        double len = ash__norm(r0);
+        if (!(len > 0)) return 0;
+        for (m = 0; m < 3; m++) n[m] = r0[m] / len;
+    }
+    if (ash__dot(r0, n) < 0 || (ash__dot(r0, n) == 0 && ash__dot(r1, n) > 0))
+        for (m = 0; m < 3; m++) n[m] = -n[m];
+    dn = ash__dot(r1, n) - ash__dot(r0, n); /* the relative normal displacement */
+    if (dn >= 0) { /* they meet, yet part along n (n turns as they move): a zone's to settle */
+        S->unanswered++;
+        return 0;
+    }
+    for (m = 0; m < 3; m++) { dx[m] = -dn * n[m]; dv[m] = dx[m] / S->dt; }
+    ash__self_apply(s, b, p, dx, dv);
+    s->stats.self_impacts++;
+    return 1;
+}
+
+static int ash__self_has(const uint32_t *tr, uint32_t v) { return tr[0] == v || tr[1] == v || tr[2] == v; }
+
+/* The primitive pairs of triangles A and B that A and B own and that share no vertex. */
+static int ash__self_tri_pair(ash_sheet *s, ash__buf *b, int A, int B, int mode)
+{
+    const ash__self *S = s->self;
+    const uint32_t *ta = S->tri + 3 * (size_t)A, *tb = S->tri + 3 * (size_t)B;
+    int k, e, hits = 0, side;
+    ash__self_pair p;
+    for (side = 0; side < 2; side++) {
+        const uint32_t *tv = side ? tb : ta, *tt = side ? ta : tb;
+        int T = side ? B : A;
+        for (k = 0; k < 3; k++) {
+            if (!(S->own[T] & (1u << k)) || ash__self_has(tt, tv[k])) continue;
+            p.v[0] = (int)tv[k]; p.v[1] = (int)tt[0]; p.v[2] = (int)tt[1]; p.v[3] = (int)tt[2];
+            hits += mode == ASH__SELF_PROX ? ash__self_proximity(s, b, &p, 1) : ash__self_continuous(s, b, &p, 1, mode);
+        }
+    }
+    for (k = 0; k < 3; k++) {
+        if (!(S->own[A] & (8u << k))) continue;
+        for (e = 0; e < 3; e++) {
+            uint32_t a0 = ta[k], a1 = ta[(k + 1) % 3], b0 = tb[e], b1 = tb[(e + 1) % 3];
+            if (!(S->own[B] & (8u << e)) || a0 == b0 || a0 == b1 || a1 == b0 || a1 == b1) continue;
+            p.v[0] = (int)a0; p.v[1] = (int)a1; p.v[2] = (int)b0; p.v[3] = (int)b1;
+            hits += mode == ASH__SELF_PROX ? ash__self_proximity(s, b, &p, 2) : ash__self_continuous(s, b, &p, 2, mode);
+        }
+    }
+    return hits;
+}
+
+/* Every pair of triangles whose bounds meet, once (in the first cell both are binned in):
+   their primitive pairs in the given mode. Returns the number of pairs that responded. */
+static ash_result ash__self_sweep(ash_sheet *s, ash__buf *b, int mode, int incremental, int *hits_out)
+{
+    ash__self *S = s->self;
+    int q, t, hits = 0;
+    if (incremental) {
+        /* only pairs with a mass the last sweep moved can have changed: the others it found
+           apart, and they still are */
+        if (ASH__SELF_RESERVE(S, live, S->nt, 0)) return ASH_ERR_NOMEM;
+        for (t = 0; t < S->nt; t++) {
+            int c, e;
+            S->live[t] = 0;
+            for (c = 0; c < 3 && !S->live[t]; c++) {
+                int v = (int)S->tri[3 * t + c];
+                for (e = S->mix_start[v]; e < S->mix_start[v + 1]; e++)
+                    if (S->moved[S->mix_k[e]] == S->sweep) { S->live[t] = 1; break; }
+            }
+        }
+    }
+    S->sweep++;
+    for (q = 0; q < S->nbuckets; q++) {
+        int e, f;
+        for (e = S->bstart[q]; e < S->bstart[q + 1]; e++)
+            for (f = e + 1; f < S->bstart[q + 1]; f++) {
+                int A = S->etri[e], B = S->etri[f], m, c[3];
+                const double *ba = S->box + 6 * (size_t)A, *bb = S->box + 6 * (size_t)B;
+                if (S->ecell[e] != S->ecell[f] || A == B || (incremental && !S->live[A] && !S->live[B])) continue;
+                for (m = 0; m < 3; m++) {
+                    int la = S->clo[3 * A + m], lb = S->clo[3 * B + m];
+                    c[m] = la > lb ? la : lb;
+                    if (ba[m] > bb[3 + m] || bb[m] > ba[3 + m]) break;
+                }
+                if (m < 3 || ash__self_cell_key(c) != S->ecell[e]) continue;
+                hits += ash__self_tri_pair(s, b, A, B, mode);
+            }
+    }
+    *hits_out = hits;
+    return ASH_OK;
+}
+
+/* Step 3: each zone moves by its masses' mass-weighted mean displacement (the pinned
+   masses' mean, if it holds any) and takes their mean velocity. zsum per root: mass, pins,
+   mass x displacement, mass x velocity (pins: displacement only). */
+static void ash__self_move_zones(ash_sheet *s, ash__buf *b)
+{
+    ash__self *S = s->self;
+    int k, m;
+    for (k = 0; k < S->nm; k++)
+        if (S->zone[k] >= 0) memset(S->zsum + 8 * (size_t)ash__self_find(S, k), 0, 8 * sizeof(double));
+    for (k = 0; k < S->nm; k++) {
+        size_t i = (size_t)s->g.active[k];
+        double *z, d[3], mass;
+        if (S->zone[k] < 0) continue;
+        z = S->zsum + 8 * (size_t)ash__self_find(S, k);
+        ash__pending_fold(b, i);
+        d[0] = b->x[i] - S->mx0[3 * k]; d[1] = b->y[i] - S->mx0[3 * k + 1]; d[2] = b->z[i] - S->mx0[3 * k + 2];
+        if (S->minv[k] == 0) {
+            if (z[1] == 0) z[2] = z[3] = z[4] = 0; /* the first pin replaces the free masses' sums */
+            z[1] += 1;
+            for (m = 0; m < 3; m++) z[2 + m] += d[m];
+            continue;
+        }
+        mass = 1.0 / S->minv[k];
+        z[0] += mass;
+        if (z[1] == 0) for (m = 0; m < 3; m++) z[2 + m] += mass * d[m];
+        z[5] += mass * b->vx[i]; z[6] += mass * b->vy[i]; z[7] += mass * b->vz[i];
+    }
+    for (k = 0; k < S->nm; k++) {
+        size_t i = (size_t)s->g.active[k];
+        const double *z;
+        double D[3], V[3];
+        if (S->zone[k] < 0 || S->minv[k] == 0) continue;
+        z = S->zsum + 8 * (size_t)ash__self_find(S, k);
+        for (m = 0; m < 3; m++) {
+            D[m] = z[2 + m] / (z[1] > 0 ? z[1] : z[0]);
+            V[m] = z[1] > 0 ? D[m] / S->dt : z[5 + m] / z[0];
+        }
+        b->x[i] = S->mx0[3 * k] + D[0]; b->y[i] = S->mx0[3 * k + 1] + D[1]; b->z[i] = S->mx0[3 * k + 2] + D[2];
+        b->vx[i] = V[0]; b->vy[i] = V[1]; b->vz[i] = V[2];
+        S->moved[k] = S->sweep;
+        if (ash__self_find(S, k) == k) s->stats.self_zones++;
+    }
+}
+
+/* The last resort, when the zones did not separate in ASH__SELF_ZONES rounds: every free mass
+   back where it started, at rest. */
+static void ash__self_freeze(ash_sheet *s, ash__buf *b)
+{
+    ash__self *S = s->self;
+    int k;
+    for (k = 0; k < S->nm; k++) {
+        size_t i = (size_t)s->g.active[k];
+        if (S->minv[k] == 0) continue;
+        ash__pending_clear(b, i);
+        b->x[i] = S->mx0[3 * k]; b->y[i] = S->mx0[3 * k + 1]; b->z[i] = S->mx0[3 * k + 2];
+        b->vx[i] = b->vy[i] = b->vz[i] = 0;
+    }
+}
+
+enum { ASH__SELF_SWEEPS = 3, ASH__SELF_ZONES = 40 };
+
+/* One interval's self-collision on the state in buf[s->cur] (dt: the interval's length). */
+static ash_result ash__self_pass(ash_sheet *s, double dt)
+{
+    ash__buf *b = &s->g.buf[s->cur];
+    ash__self *S = s->self;
+    ash_result r;
+    int it, hits;
+    double c0 = ash__now(s);
+    S->dt = dt;
+    S->th = s->desc.thickness;
+    if ((r = ash__self_masses(s)) != ASH_OK || (r = ash__self_surface(s)) != ASH_OK || (r = ash__self_owners(s)) != ASH_OK ||
+        (r = ash__self_broad(s, b)) != ASH_OK)
+        goto done;
+    if ((r = ash__self_sweep(s, b, ASH__SELF_PROX, 0, &hits)) != ASH_OK) goto done;
+    S->unanswered = 0;
+    for (it = 0; it < ASH__SELF_SWEEPS; it++) {
+        if ((r = ash__self_broad(s, b)) != ASH_OK || (r = ash__self_sweep(s, b, ASH__SELF_CCD, it > 0, &hits)) != ASH_OK) goto done;
+        if (!hits) break;
+    }
+    if (!hits && !S->unanswered) goto done;
+    for (it = 0; it < ASH__SELF_ZONES; it++) { /* the first sweep sees every pair: an unanswered one moved nothing */
+        if ((r = ash__self_broad(s, b)) != ASH_OK || (r = ash__self_sweep(s, b, ASH__SELF_DETECT, it > 0, &hits)) != ASH_OK) goto done;
+        if (!hits) goto done;
+        ash__self_move_zones(s, b);
+    }
+    ash__self_freeze(s, b);
+    s->stats.self_freezes++;
+done:
+    s->stats.step.self_collision += ash__now(s) - c0;
+    s->stats.step.collision += ash__now(s) - c0;
+    if (r == ASH_ERR_NOT_FINITE) r = ASH_OK; /* a diverged state: ash__all_finite rolls it back */
+    return r;
 }
 
 #endif /* ASH__IMPLEMENTED */

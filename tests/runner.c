@@ -37,7 +37,7 @@ void test_note(const char *fmt, ...)
 }
 
 #ifndef SUITES /* a build may run fewer suites: -D'SUITES(X)=X(implicit)' */
-#define SUITES(X) X(core) X(physics) X(refine) X(errors) X(collide) X(determinism) X(hard) X(coarsen) X(implicit) X(measure) X(bending) X(multirate) X(contact_physics) X(embed) X(paths) X(thin)
+#define SUITES(X) X(core) X(physics) X(refine) X(errors) X(collide) X(determinism) X(hard) X(coarsen) X(implicit) X(measure) X(bending) X(multirate) X(contact_physics) X(embed) X(paths) X(thin) X(self)
 #endif
 #define DECLARE(n) void suite_##n(void);
 SUITES(DECLARE)

@@ -38,8 +38,9 @@
    sub-steps a step, and part b costs most of the run.
 
    usage: bench_contacts [--out DIR] [--examples DIR] [--every N|file] [--seeds N]
-                         [--layouts N] [--only a|b|c] [--quick]
-   --seeds: crumpling layouts per scenario (3); --layouts: pole layouts (20); --quick: 1 seed,
+                         [--layouts N] [--only a|b|c] [--quick] [--self 0|1]
+   --self: desc.self_collision for every sheet (default: the example scenes as their files
+   say, off elsewhere). --seeds: crumpling layouts per scenario (3); --layouts: pole layouts (20); --quick: 1 seed,
    4 layouts, example scenes cut to 40 steps (a smoke run). Writes DIR/contacts.md
    (bench-out). CPU seconds are clock()'s. */
 #define _POSIX_C_SOURCE 200809L
@@ -62,6 +63,7 @@ enum { BC_MAX_SCENES = 64, BC_POLES = 4, BC_BOX_EDGES = 12 };
 typedef struct bc_opts {
     const char *out, *examples, *only;
     int every, every_file, seeds, layouts, quick;
+    int self; /* desc.self_collision for every sheet; -1: the example scenes as their files say, off elsewhere */
 } bc_opts;
 
 /* ---- tallies ---- */
@@ -157,9 +159,10 @@ static const char *bc_rule_name(ash_rule r) { return r == ASH_RULE_CONSISTENT ? 
 
 /* fig7_poles.ini's cloth scaled to a 1 m square of n x n masses, lying in the xy plane from
    origin, refined adaptively up to max_level (0: a uniform grid). */
-static ash_desc bc_cloth(int n, ash_rule rule, int max_level)
+static ash_desc bc_cloth(const bc_opts *o, int n, ash_rule rule, int max_level)
 {
     ash_desc d = ash_desc_paper();
+    d.self_collision = o->self == 1;
     d.nx = d.ny = n;
     d.size_x = d.size_y = 1.0;
     d.mass = 0.2;
@@ -321,6 +324,7 @@ static void bc_run_scene(const bc_opts *o, const char *path, bc_scene_row *row)
     }
     bc_copy(row->name, sizeof row->name, sc->name, NULL);
     row->rule = bc_rule_name(sc->desc.rule);
+    if (o->self >= 0) sc->desc.self_collision = o->self;
     if (ashs_build(sc, NULL, &w) != ASHS_OK) {
         bc_copy(row->error, sizeof row->error, "build: ", w.error);
         row->t.runs_failed = 1;
@@ -428,7 +432,7 @@ enum { BC_CRUMPLE_STEPS = 150 };
 static void bc_run_crumple(const bc_opts *o, bc_crumple kind, ash_rule rule, const bc_mode *mode, uint64_t seed,
                            bc_tally *t, long *active_end)
 {
-    ash_desc d = bc_cloth(mode->adaptive ? 10 : 37, rule, mode->adaptive ? 2 : 0);
+    ash_desc d = bc_cloth(o, mode->adaptive ? 10 : 37, rule, mode->adaptive ? 2 : 0);
     ash_sheet *s = NULL;
     bc_squeeze sq;
     uint64_t st = seed;
@@ -493,7 +497,7 @@ enum { BC_POLE_STEPS = 150 };
 static void bc_run_poles(const bc_opts *o, const bc_layout *L, ash_rule rule, const bc_mode *mode, bc_pole_run *out)
 {
     int level = mode->adaptive ? (L->n <= 19 ? 2 : 1) : 0, k, q;
-    ash_desc d = bc_cloth(L->n, rule, level);
+    ash_desc d = bc_cloth(o, L->n, rule, level);
     ash_sheet *s;
     double axes[6 * BC_POLES], above[6 * BC_POLES], c0 = bc_cpu();
     memset(out, 0, sizeof *out);
@@ -633,10 +637,10 @@ enum { BC_SWEEP_STEPS = 120, BC_SETTLE_STEPS = 60, BC_LYING_STEPS = 180 };
      for 60 steps (not counted); then the box, its centre at the height the sheet's centre has
      settled to (so its leading edge meets the sheet edge-on there, and passes under the
      higher parts near the held edges), goes from y = -0.7 to y = +0.7 (2.8 s, 180 steps). */
-static void bc_run_sweep(bc_sweep kind, double side, ash_rule rule, const bc_mode *mode, int control, bc_tally *t,
+static void bc_run_sweep(const bc_opts *o, bc_sweep kind, double side, ash_rule rule, const bc_mode *mode, int control, bc_tally *t,
                          bc_tally *through, int *contact_steps)
 {
-    ash_desc d = bc_cloth(10, rule, mode->adaptive ? 2 : 0);
+    ash_desc d = bc_cloth(o, 10, rule, mode->adaptive ? 2 : 0);
     ash_sheet *s;
     ash_shape sh;
     bc_mover m;
@@ -817,11 +821,11 @@ static void bc_part_b(const bc_opts *o, FILE *f)
     free(runs);
 }
 
-static void bc_sweep_row(FILE *f, bc_sweep kind, double side, ash_rule rule, const bc_mode *mode, int control)
+static void bc_sweep_row(const bc_opts *o, FILE *f, bc_sweep kind, double side, ash_rule rule, const bc_mode *mode, int control)
 {
     bc_tally t, through;
     int contact_steps;
-    bc_run_sweep(kind, side, rule, mode, control, &t, &through, &contact_steps);
+    bc_run_sweep(o, kind, side, rule, mode, control, &t, &through, &contact_steps);
     fprintf(f, "| %s%s | %.2f | %s | %s | %ld | %d ", bc_sweep_name[kind], control ? " (control: box not simulated)" : "",
             side, bc_rule_name(rule), mode->name, t.runs_failed, contact_steps);
     bc_tally_cells(f, &t);
@@ -832,7 +836,7 @@ static void bc_sweep_row(FILE *f, bc_sweep kind, double side, ash_rule rule, con
             control ? " (control)" : "");
 }
 
-static void bc_part_c(FILE *f)
+static void bc_part_c(const bc_opts *o, FILE *f)
 {
     const double sides[2] = {0.02, 0.06};
     int kind, si, r, m;
@@ -855,8 +859,8 @@ static void bc_part_c(FILE *f)
     for (kind = 0; kind < 2; kind++) {
         for (si = 0; si < 2; si++)
             for (r = 0; r < 2; r++)
-                for (m = 0; m < 2; m++) bc_sweep_row(f, (bc_sweep)kind, sides[si], (ash_rule)r, &bc_modes[m], 0);
-        bc_sweep_row(f, (bc_sweep)kind, sides[1], ASH_RULE_PAPER, &bc_modes[1], 1);
+                for (m = 0; m < 2; m++) bc_sweep_row(o, f, (bc_sweep)kind, sides[si], (ash_rule)r, &bc_modes[m], 0);
+        bc_sweep_row(o, f, (bc_sweep)kind, sides[1], ASH_RULE_PAPER, &bc_modes[1], 1);
     }
     fprintf(f, "\n");
 }
@@ -865,7 +869,7 @@ static int bc_parse(int argc, char **argv, bc_opts *o)
 {
     int k;
     o->out = "bench-out"; o->examples = "examples"; o->only = NULL;
-    o->every = 5; o->every_file = 0; o->seeds = 3; o->layouts = 20; o->quick = 0;
+    o->every = 5; o->every_file = 0; o->seeds = 3; o->layouts = 20; o->quick = 0; o->self = -1;
     for (k = 1; k < argc; k++) {
         const char *a = argv[k], *v = k + 1 < argc ? argv[k + 1] : NULL;
         if (!strcmp(a, "--quick")) { o->quick = 1; continue; }
@@ -877,6 +881,7 @@ static int bc_parse(int argc, char **argv, bc_opts *o)
         else if (!strcmp(a, "--every")) { if (!strcmp(v, "file")) o->every_file = 1; else o->every = atoi(v); }
         else if (!strcmp(a, "--seeds")) o->seeds = atoi(v);
         else if (!strcmp(a, "--layouts")) o->layouts = atoi(v);
+        else if (!strcmp(a, "--self")) o->self = atoi(v);
         else { fprintf(stderr, "unknown option %s\n", a); return 0; }
     }
     if (o->quick) { o->seeds = 1; o->layouts = 4; }
@@ -904,7 +909,7 @@ int main(int argc, char **argv)
     fprintf(f, "`.\n\n");
     if (!o.only || strchr(o.only, 'a')) bc_part_a(&o, f);
     if (!o.only || strchr(o.only, 'b')) bc_part_b(&o, f);
-    if (!o.only || strchr(o.only, 'c')) bc_part_c(f);
+    if (!o.only || strchr(o.only, 'c')) bc_part_c(&o, f);
     fprintf(f, "Total CPU %.0f s.\n", bc_cpu() - c0);
     fclose(f);
     printf("wrote %s (%.0f s CPU)\n", path, bc_cpu() - c0);
