@@ -15,6 +15,7 @@
 #define ASHS_RUN_IMPLEMENTATION
 #include "tools/ash_scene_run.h"
 #include "test.h"
+#include "tests/crossings.h"
 
 #include <dirent.h>
 #include <math.h>
@@ -656,6 +657,53 @@ static void fuzz_entry_never_crashes(void)
     free(buf);
 }
 
+/* The example scenes that fold onto themselves turn self-collision on; on every frame of
+   their first 40 steps no sheet edge passes through a sheet triangle it shares no vertex with
+   (tests/crossings.h, not the library's own tests). fig7_poles without self-collision is the
+   control: it does cross itself in those steps. bench_contacts counts their whole runs. */
+static long self_crossing_frames(const char *name, int self, int steps, long *worst)
+{
+    ashs_scene *sc = load_example(name);
+    ashs_world w;
+    long frames = 0;
+    int k;
+    *worst = 0;
+    if (!sc) return -1;
+    sc->desc.self_collision = self;
+    if (ashs_build(sc, NULL, &w) != ASHS_OK) { ashs_free(sc); return -1; }
+    for (k = 0; k < steps; k++) {
+        ash_mesh m;
+        cx_self_result r;
+        if (ash_step(w.sheet) != ASH_OK || ash_get_mesh(w.sheet, &m) != ASH_OK) { frames = -1; break; }
+        if (cx_count_self(m.positions, m.vertex_count, m.indices, m.triangle_count, &r, NULL, 0) != CX_OK) r.crossing_edges = 1;
+        ash_mesh_free(w.sheet, &m);
+        frames += r.crossing_edges > 0;
+        if (r.crossing_edges > *worst) *worst = r.crossing_edges;
+    }
+    ashs_world_free(&w);
+    ashs_free(sc);
+    return frames;
+}
+
+static void folding_examples_never_cross_themselves(void)
+{
+    static const char *const files[] = {"fig6_cup.ini", "fig7_poles.ini", "flag.ini", "cup_cloth.ini", "poles_cloth.ini"};
+    long worst, control;
+    int k;
+    for (k = 0; k < 5; k++) {
+        ashs_scene *sc = load_example(files[k]);
+        long n;
+        if (!sc) return;
+        ENSURE_MSG(sc->desc.self_collision, "%s: the file should turn self_collision on", files[k]);
+        ashs_free(sc);
+        n = self_crossing_frames(files[k], 1, 40, &worst);
+        ENSURE_MSG(n == 0, "%s: %ld of 40 frames with a self-crossing (up to %ld edges), or a failed step (-1)", files[k], n, worst);
+    }
+    control = self_crossing_frames("fig7_poles.ini", 0, 40, &worst);
+    test_note("5 scenes x 40 frames: no self-crossing; fig7_poles without self-collision: %ld of 40 frames (up to %ld edges)", control, worst);
+    ENSURE_MSG(control > 0, "the control (fig7_poles without self-collision) did not cross itself in 40 steps");
+}
+
 TEST_SUITE(scene)
 {
     TEST(examples_parse_and_run);
@@ -680,4 +728,5 @@ TEST_SUITE(scene)
     TEST(cup_is_slabs_base_and_handle);
     TEST(obj_file_of_parts);
     TEST(fuzz_entry_never_crashes);
+    TEST_SLOW(folding_examples_never_cross_themselves);
 }

@@ -113,6 +113,46 @@ static void coincident_points(void)
     ash_destroy(s);
 }
 
+/* Self-collision on states it was never meant to start from: every point at one spot (all
+   triangles degenerate), a sheet tangled through itself by seeded random positions, and a
+   refined sheet thrown at 50 m/s into a pile: each step succeeds with every value finite or
+   fails leaving the state as it was, and no interval has to fall back to the start. */
+static void self_collision_on_degenerate_and_tangled_sheets(void)
+{
+    int c;
+    for (c = 0; c < 3; c++) {
+        ash_desc d = ash_desc_default();
+        ash_sheet *s;
+        ash_view v;
+        double emax;
+        int k, r;
+        unsigned seed = 99;
+        d.self_collision = 1;
+        d.nx = d.ny = 8;
+        if (c == 0) d.gravity[2] = 0;
+        ENSURE_OK(ash_create(&d, &s));
+        if (c == 2) ENSURE_OK(ash_refine_region(s, 0.2, 0.2, 0.8, 0.8, 2));
+        v = ash_get_view(s);
+        for (k = 0; k < v.count; k++) {
+            double p[3] = {0.3, 0.3, 0}, vel[3];
+            size_t i = (size_t)v.index[k];
+            seed = seed * 1103515245u + 12345u;
+            if (c == 1) { p[0] = (seed >> 8) % 1000 / 1000.0; p[1] = (seed >> 12) % 1000 / 1000.0; p[2] = (seed >> 16) % 100 / 1000.0; }
+            if (c < 2) ENSURE_OK(ash_set_point(s, k, p, NULL));
+            else {
+                vel[0] = -50 * (v.x[i] - 0.5); vel[1] = -50 * (v.y[i] - 0.5); vel[2] = 10 * ((seed >> 8) % 100 / 100.0 - 0.5);
+                ENSURE_OK(ash_set_point(s, k, NULL, vel));
+            }
+        }
+        r = run_checked(s, c == 1 ? 1 : 10, &emax); /* a tangled sheet costs ~0.1 M pair responses a step */
+        ENSURE_MSG(r == 0 || r == -(int)ASH_ERR_DIVERGED, "case %d: run_checked returned %d", c, r);
+        test_note("case %d (%s): %s, %ld self contacts and %ld impacts in the last step", c,
+                  c == 0 ? "one spot" : c == 1 ? "tangled" : "thrown at 50 m/s", r == 0 ? "every step" : "diverged, rolled back",
+                  (long)ash_get_stats(s).self_contacts, (long)ash_get_stats(s).self_impacts);
+        ash_destroy(s);
+    }
+}
+
 static void whip_path(void *u, double t, double pos[3])
 {
     (void)u;
@@ -202,6 +242,7 @@ TEST_SUITE(hard)
     TEST(refinement_everywhere);
     TEST(repeated_refinement_at_one_spot);
     TEST(coincident_points);
+    TEST(self_collision_on_degenerate_and_tangled_sheets);
     TEST(whipped_corner);
     TEST_SLOW(drop_on_pole_tip_and_degenerate_obstacles);
     TEST(extreme_parameters);

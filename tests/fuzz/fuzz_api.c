@@ -185,12 +185,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     d.ny = 2 + (int)(take(&c) % 5);
     d.max_level = (int)(take(&c) % 4);
     d.rule = (ash_rule)(take(&c) % 2);
-    {   /* one byte: the integrator, and coarsening with a short window and look-ahead */
+    {   /* one byte: the integrator, coarsening with a short window and look-ahead, and
+           self-collision (after every level-0 sub-step or twice a step) */
         unsigned mode = take(&c);
         d.integrator = (ash_integrator)(mode % 2);
         d.coarsen = (int)((mode >> 1) & 1);
         d.coarsen_steps = 1 + (int)((mode >> 2) % 3);
         d.coarsen_lookahead = (int)((mode >> 4) % 3);
+        d.self_collision = (int)((mode >> 6) & 1);
+        d.self_passes = (int)((mode >> 7) & 1) * 2;
     }
     d.split_angle = take_value(&c, 40);
     d.unsplit_angle = 0.4 * d.split_angle; /* NaN stays NaN: create refuses it */

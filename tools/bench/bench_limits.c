@@ -693,7 +693,7 @@ typedef struct cost_row {
     ash_rule rule;
     ash_integrator integrator;
     int substeps, steps, steps_done, bodies;
-    double median_step, total_cpu, dynamics, collision;
+    double median_step, total_cpu, dynamics, collision, self_collision, phases_total;
     long long spring_evals, point_substeps, collision_tests;
     size_t bytes_end, bytes_peak;
     int points_end, points_peak, finest_end, finest_max, room, grid_nodes;
@@ -741,6 +741,8 @@ static void cost_case(cost_row *r)
         ash_stats st = ash_get_stats(w.sheet);
         r->dynamics = st.sum.dynamics;
         r->collision = st.sum.collision;
+        r->self_collision = st.sum.self_collision;
+        r->phases_total = st.sum.total;
         r->spring_evals = (long long)st.spring_evals_sum;
         r->points_end = st.active_points;
         r->finest_end = st.finest_level;
@@ -772,10 +774,10 @@ static void write_costs(const char *out, const machine *m, const cost_row *rows,
         fprintf(f, "scene,rule,integrator,substeps,steps,bodies,median_step_ms,total_cpu_s,steps_per_cpu_s,ns_per_spring,"
                    "ns_per_point_substep_collision,ns_per_collision_test,bytes_end,bytes_peak,points_end,points_peak,"
                    "bytes_per_point_end,bytes_per_point_peak,finest_end,finest_max,room,grid_nodes,spring_evals,point_substeps,"
-                   "collision_tests,error\n");
+                   "collision_tests,self_collision_share,error\n");
         for (k = 0; k < n; k++) {
             const cost_row *r = &rows[k];
-            fprintf(f, "%s,%s,%s,%d,%d,%d,%.4f,%.4f,%.2f,%.3f,%.3f,%.3f,%zu,%zu,%d,%d,%.1f,%.1f,%d,%d,%d,%d,%lld,%lld,%lld,\"%s\"\n",
+            fprintf(f, "%s,%s,%s,%d,%d,%d,%.4f,%.4f,%.2f,%.3f,%.3f,%.3f,%zu,%zu,%d,%d,%.1f,%.1f,%d,%d,%d,%d,%lld,%lld,%lld,%.4f,\"%s\"\n",
                     r->spec.label, rule_name(r->rule), integrator_name(r->integrator), r->substeps, r->steps_done, r->bodies,
                     1e3 * r->median_step, r->total_cpu, r->total_cpu > 0 ? r->steps_done / r->total_cpu : 0.0,
                     r->spring_evals ? 1e9 * r->dynamics / (double)r->spring_evals : 0.0,
@@ -783,7 +785,8 @@ static void write_costs(const char *out, const machine *m, const cost_row *rows,
                     r->collision_tests ? 1e9 * r->collision / (double)r->collision_tests : 0.0, r->bytes_end, r->bytes_peak,
                     r->points_end, r->points_peak, r->points_end ? (double)r->bytes_end / r->points_end : 0.0,
                     r->points_peak ? (double)r->bytes_peak / r->points_peak : 0.0, r->finest_end, r->finest_max, r->room,
-                    r->grid_nodes, r->spring_evals, r->point_substeps, r->collision_tests, r->error);
+                    r->grid_nodes, r->spring_evals, r->point_substeps, r->collision_tests,
+                    r->phases_total > 0 ? r->self_collision / r->phases_total : 0.0, r->error);
         }
         fclose(f);
     }
@@ -801,26 +804,31 @@ static void write_costs(const char *out, const machine *m, const cost_row *rows,
                "queries). Bytes: what the library holds through `desc.allocator` (a counting hook), at the end\n"
                "and at its peak, over the active points at the end and at their peak (the flattened grid is\n"
                "allocated for the whole sheet at the grid's room, so a sheet refined in a few places holds many\n"
-               "bytes per active point). Finest level and active points: at the end (largest over the run).\n\n");
+               "bytes per active point). Finest level and active points: at the end (largest over the run).\n"
+               "Self-collision: `stats.sum.self_collision` (a part of collision) over `stats.sum.total`, for the\n"
+               "scenes whose file turns desc.self_collision on.\n\n");
     fprintf(f, "| scene | rule | integrator | sub-steps | steps | bodies | step CPU ms (median) | steps per CPU s | "
                "ns per spring | collision ns per point-sub-step | collision ns per test | bytes per active point, end (peak) | "
-               "library bytes, end (peak) | finest level, end (max) | active points, end (max) | room, grid nodes |\n"
-               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+               "library bytes, end (peak) | finest level, end (max) | active points, end (max) | room, grid nodes | "
+               "self-collision, %% of the step |\n"
+               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (k = 0; k < n; k++) {
         const cost_row *r = &rows[k];
-        char coll[32], test[32];
-        if (r->steps_done == 0) { fprintf(f, "| %s | %s | | | | | | | | | | | | | | |\n", r->spec.label, r->error); continue; }
+        char coll[32], test[32], self[32];
+        if (r->self_collision > 0 && r->phases_total > 0) snprintf(self, sizeof self, "%.1f", 100 * r->self_collision / r->phases_total);
+        else snprintf(self, sizeof self, "-");
+        if (r->steps_done == 0) { fprintf(f, "| %s | %s | | | | | | | | | | | | | | | |\n", r->spec.label, r->error); continue; }
         if (r->point_substeps && r->bodies) snprintf(coll, sizeof coll, "%.2f", 1e9 * r->collision / (double)r->point_substeps);
         else snprintf(coll, sizeof coll, "- (%.2f)", r->point_substeps ? 1e9 * r->collision / (double)r->point_substeps : 0.0);
         if (r->collision_tests) snprintf(test, sizeof test, "%.1f", 1e9 * r->collision / (double)r->collision_tests);
         else snprintf(test, sizeof test, "-");
-        fprintf(f, "| %s%s | %s | %s | %d | %d | %d | %.3f | %.1f | %.2f | %s | %s | %.0f (%.0f) | %zu (%zu) | %d (%d) | %d (%d) | %d, %d |\n",
+        fprintf(f, "| %s%s | %s | %s | %d | %d | %d | %.3f | %.1f | %.2f | %s | %s | %.0f (%.0f) | %zu (%zu) | %d (%d) | %d (%d) | %d, %d | %s |\n",
                 r->spec.label, r->error[0] ? " (failed)" : "", rule_name(r->rule), integrator_name(r->integrator), r->substeps,
                 r->steps_done, r->bodies, 1e3 * r->median_step, r->total_cpu > 0 ? r->steps_done / r->total_cpu : 0.0,
                 r->spring_evals ? 1e9 * r->dynamics / (double)r->spring_evals : 0.0, coll, test,
                 r->points_end ? (double)r->bytes_end / r->points_end : 0.0,
                 r->points_peak ? (double)r->bytes_peak / r->points_peak : 0.0, r->bytes_end, r->bytes_peak, r->finest_end,
-                r->finest_max, r->points_end, r->points_peak, r->room, r->grid_nodes);
+                r->finest_max, r->points_end, r->points_peak, r->room, r->grid_nodes, self);
     }
     fprintf(f, "\nA collision entry `- (x)` is a scene without bodies: x is the cost of the collision phase's clock\n"
                "reads and its empty loop alone.\n");
