@@ -9383,6 +9383,8 @@ static int ash__self_proximity(ash_sheet *s, ash__buf *b, ash__self_pair *p, int
         for (k = np + 1; k < 4; k++) { if (X[k][m] < blo) blo = X[k][m]; if (X[k][m] > bhi) bhi = X[k][m]; }
         if (alo > bhi + ASH__SELF_REACH * th || blo > ahi + ASH__SELF_REACH * th) return 0;
     }
+    /* the cache may be stale where an earlier pair of this sweep moved a shared mass */
+    for (k = 0; k < 4; k++) ash__self_vertex(s, b, p->v[k], X[k], NULL);
     d2 = ash__self_closest(X, np, p);
     if (!(d2 < ASH__SELF_REACH * ASH__SELF_REACH * th * th)) return 0;
     /* only a vertex over a triangle's inside, or two edges nearest at inner points: the
@@ -9399,6 +9401,7 @@ static int ash__self_proximity(ash_sheet *s, ash__buf *b, ash__self_pair *p, int
     if (ash__self_normal(X0, np, n) && fabs(ash__dot(r0, n)) > 1e-3 * ash__norm(r0)) {
         double sg = ash__dot(r0, n) < 0 ? -1.0 : 1.0, len = sqrt(d2);
         for (m = 0; m < 3; m++) n[m] *= sg;
+        len = ash__norm(r);
         if (len > 1e-9 * th && ash__dot(r, n) > 0)
             for (m = 0; m < 3; m++) n[m] = r[m] / len; /* still on its side: apart along the gap */
     } else {
@@ -9557,6 +9560,7 @@ static int ash__self_continuous(ash_sheet *s, ash__buf *b, ash__self_pair *p, in
         }
         if (a > hi[m] + delta || c < lo[m] - delta) return 0;
     }
+    for (k = 0; k < 4; k++) ash__self_vertex(s, b, p->v[k], X1[k], NULL); /* fresh: see ash__self_proximity */
     {
         /* a pair's distance changes by at most twice its largest vertex displacement: one that
            starts farther apart than that cannot meet */
