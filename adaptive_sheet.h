@@ -7492,6 +7492,7 @@ static void ash__end_stats(ash_sheet *s, double t0)
     st->coarsen_energy_sum += st->coarsen_energy;
     if (st->coarsen_move > st->coarsen_move_max) st->coarsen_move_max = st->coarsen_move;
     st->sum.collision += st->step.collision;
+    st->sum.self_collision += st->step.self_collision;
     st->sum.dynamics += st->step.dynamics;
     st->sum.backup += st->step.backup;
     st->sum.refinement += st->step.refinement;

@@ -242,7 +242,7 @@ TEST_SUITE(hard)
     TEST(refinement_everywhere);
     TEST(repeated_refinement_at_one_spot);
     TEST(coincident_points);
-    TEST(self_collision_on_degenerate_and_tangled_sheets);
+    TEST_SLOW(self_collision_on_degenerate_and_tangled_sheets); /* 25 s; 104 s under the sanitizers */
     TEST(whipped_corner);
     TEST_SLOW(drop_on_pole_tip_and_degenerate_obstacles);
     TEST(extreme_parameters);

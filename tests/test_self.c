@@ -302,7 +302,7 @@ static void layers_slide_with_coulomb_friction(void)
 
 TEST_SUITE(self)
 {
-    TEST(crumpling_sheets_never_cross_themselves);
+    TEST_SLOW(crumpling_sheets_never_cross_themselves); /* 25 s; 84 s under the sanitizers */
     TEST(crumples_hold_under_every_integrator);
     TEST_SLOW(crumple_holds_under_forward_euler_consistent);
     TEST(self_contacts_keep_linear_momentum);
