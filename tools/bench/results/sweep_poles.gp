@@ -2,7 +2,7 @@ set terminal pngcairo size 960,640 font ',10' noenhanced
 set output 'sweep_poles.png'
 set logscale xy
 set grid
-set xrange [0.005:30.6061]
+set xrange [0.005:30.6122]
 set title "poles: CPU time in ash_step against error\n(RMS distance / side, worst step; the reference, error 0, drawn at 0.01 %)"
 set xlabel 'error (% of the sheet side)'
 set ylabel 'thread CPU s in ash_step (median)'
