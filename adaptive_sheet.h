@@ -8804,16 +8804,20 @@ ASHDEF size_t ash_get_springs(const ash_sheet *s, ash_spring *out, size_t cap)
 /* >>self ------------------------------------------------------------------------------- */
 
 /* Self-collision (desc.self_collision). The layers of a sheet keep desc.thickness apart and
-   never pass through each other. It runs once per interval (each level-0 sub-step of the
-   explicit integrators, each step of implicit Euler) on the surface ash_get_mesh returns, each
-   of whose vertices is a mix of masses (a virtual corner, a fan centre). The positions at the
-   interval's start (x0) and end (x1) give every vertex a straight path; a mass born during the
-   interval starts where the coarse surface had its point.
-     1. Proximity (Bridson, Fedkiw and Anderson 2002). A vertex nearer than the thickness to a
-        triangle, or an edge to an edge, is pushed out to the thickness on the side it was on
-        at x0, its approaching normal velocity removed and Coulomb friction (desc.self_friction)
-        applied to the sliding one. Pairs closer than 2 thicknesses along the sheet are
-        neighbours, not layers: no fold of that thickness brings them nearer in space.
+   never pass through each other. It runs once per interval (desc.self_passes times a step at
+   level-0 sub-step ends under the explicit integrators, after each step of implicit Euler) on
+   the surface ash_get_mesh returns, each of whose vertices is a mix of masses (a virtual
+   corner, a fan centre). The positions at the interval's start (x0) and end (x1) give every
+   vertex a straight path; a mass born during the interval starts where the coarse surface had
+   its point.
+     1. Proximity (Bridson, Fedkiw and Anderson 2002). A vertex over a triangle's inside nearer
+        than the thickness, or two edges nearest at inner points, are pushed out to the
+        thickness on the side they were on at x0, with no approach left; a pair a little
+        farther keeps only the approach that brings it to the thickness by the next pass, so
+        a layer resting on another stays in contact. Coulomb friction (desc.self_friction)
+        takes off sliding up to mu times the normal impulse, the push counted as the speed it
+        stands for. Pairs closer than 2 thicknesses along the sheet are neighbours, not
+        layers: no fold of that thickness brings them nearer in space.
      2. Continuous collision. Every vertex-triangle and edge-edge pair that shares no vertex is
         tested along its paths (the roots of the cubic of coplanarity); a pair that meets has
         its relative normal displacement removed. A few Gauss-Seidel sweeps.
@@ -8823,9 +8827,12 @@ ASHDEF size_t ash_get_springs(const ash_sheet *s, ash_spring *out, size_t cap)
         stop meeting, every mass goes back to x0. As x1 is reached from x0 along paths on
         which no pair meets, an x0 without crossings gives an x1 without crossings.
    Every response is an impulse between the two sides of a pair, shared among the masses
-   behind its vertices by weight over mass (a pinned mass takes none), so linear momentum is
-   kept to round-off; a zone keeps its linear momentum and loses its rotation. Coarsening keeps
-   every patch whose points came within 1.5 thicknesses of another layer in the step. */
+   behind its vertices by weight over mass (a pinned mass takes none; the whole impulse shrinks
+   where a mass would move more than ASH__SELF_LEVER times the pair), so linear momentum is
+   kept to round-off; a zone keeps its linear momentum and loses its rotation. Broad phase: a
+   hashed grid of the triangles' path bounds; a sweep after the first of its kind tests only
+   triangles whose masses the last one moved. Coarsening keeps every patch whose points came
+   within 1.5 thicknesses of another layer in the step. */
 
 /* Pairs nearer than this many thicknesses are found (the broad phase's margin) and marked
    as layers near each other; those nearer than one are pushed apart. */
