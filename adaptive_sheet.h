@@ -7566,12 +7566,13 @@ ASHDEF ash_result ash_step(ash_sheet *s)
         if (s->desc.self_collision && (tau & (((int64_t)1 << s->desc.max_level) - 1)) == 0) {
             int64_t j = tau >> s->desc.max_level, every = s->desc.self_passes > 0 ?
                 (s->desc.substeps + s->desc.self_passes - 1) / s->desc.self_passes : 1;
-            if ((j % every == 0 || j == s->desc.substeps) &&
-                ash__self_interval(s, (double)(j - last) * s->desc.time_step / s->desc.substeps) != ASH_OK) {
-                ash__rollback(s);
-                return ash__fail(s, ASH_ERR_NOMEM, "ash_step: out of memory for self-collision; the step was rolled back");
+            if (j % every == 0 || j == s->desc.substeps) {
+                if (ash__self_interval(s, (double)(j - last) * s->desc.time_step / s->desc.substeps) != ASH_OK) {
+                    ash__rollback(s);
+                    return ash__fail(s, ASH_ERR_NOMEM, "ash_step: out of memory for self-collision; the step was rolled back");
+                }
+                last = j;
             }
-            if (j % every == 0 || j == s->desc.substeps) last = j;
         }
     }
     if (s->garbage[0]) return ash__refuse_garbage(s);
@@ -8526,7 +8527,7 @@ static int ash__leaf_ring(ash_sheet *s, ash__mesh_ctx *c, int i, int j, int lev)
 static void ash__mesh_put(const ash__mesh_out *o, int v, const float p[3], float u, float w, int level)
 {
     int m;
-    for (m = 0; m < 3; m++) o->pos[(size_t)v * (size_t)o->ps + (size_t)m] = p[m];
+    if (o->pos) for (m = 0; m < 3; m++) o->pos[(size_t)v * (size_t)o->ps + (size_t)m] = p[m];
     if (o->uv) { o->uv[(size_t)v * (size_t)o->us] = u; o->uv[(size_t)v * (size_t)o->us + 1] = w; }
     if (o->lev) o->lev[v] = (uint8_t)level;
 }
@@ -8543,8 +8544,11 @@ static void ash__mesh_vertex(ash_sheet *s, ash__mesh_ctx *c, int i, int j, int l
     c->vid[idx] = v;
     if (!c->emit) return;
     if (c->node_of) c->node_of[v] = (int32_t)idx;
-    ash__state_at(s, &g->buf[s->cur], i, j, st);
-    p[0] = (float)st[0]; p[1] = (float)st[1]; p[2] = (float)st[2];
+    p[0] = p[1] = p[2] = 0;
+    if (c->out.pos) { /* self-collision's walk wants the topology only */
+        ash__state_at(s, &g->buf[s->cur], i, j, st);
+        p[0] = (float)st[0]; p[1] = (float)st[1]; p[2] = (float)st[2];
+    }
     ash__mesh_put(&c->out, v, p, (float)i / (float)(g->core_w - 1), (float)j / (float)(g->core_h - 1),
                   ash__active(g, idx) ? g->level[idx] : lev);
 }
@@ -8588,7 +8592,7 @@ static void ash__mesh_leaf(ash_sheet *s, void *ctx, int i, int j, int lev)
             ash__cell_corners(i, j, sp, ci, cj);
             for (q = 0; q < 4; q++) {
                 size_t corner = (size_t)c->vid[ash__idx(g, ci[q], cj[q])];
-                if (q % 2 == 0)
+                if (q % 2 == 0 && o->pos)
                     for (m = 0; m < 3; m++) p[m] += 0.5f * o->pos[corner * (size_t)o->ps + (size_t)m];
                 if (c->centre_of) c->centre_of[4 * (size_t)c->ncentres + (size_t)q] = (int32_t)corner;
             }
@@ -8856,7 +8860,6 @@ ASHDEF size_t ash_get_springs(const ash_sheet *s, ash_spring *out, size_t cap)
     X(uint8_t,  live,      1) /* triangle: a vertex's mass moved in the last sweep */ \
     X(int32_t,  node_of,   1) /* vertex: grid node (fan centres: unused) */ \
     X(int32_t,  centre_of, 4) /* fan centre: its 4 corner vertices */ \
-    X(float,    fpos,      3) /* the mesh walk's positions (unused) */ \
     X(float,    fuv,       2) /* vertex: material coordinates in [0, 1] */ \
     X(int32_t,  mix_start, 1) /* vertex: first of its masses in mix_k / mix_w (nv + 1) */ \
     X(int32_t,  mix_k,     1) \
@@ -9025,12 +9028,12 @@ static ash_result ash__self_surface(ash_sheet *s)
     S->nv = c.nverts + c.ncentres;
     S->nt = c.ntris;
     if (ASH__SELF_RESERVE(S, node_of, S->nv, 0) || ASH__SELF_RESERVE(S, centre_of, 4 * (size_t)c.ncentres + 4, 0) ||
-        ASH__SELF_RESERVE(S, fpos, 3 * (size_t)S->nv, 0) || ASH__SELF_RESERVE(S, fuv, 2 * (size_t)S->nv, 0) ||
+        ASH__SELF_RESERVE(S, fuv, 2 * (size_t)S->nv, 0) ||
         ASH__SELF_RESERVE(S, mix_start, (size_t)S->nv + 1, 0) || ASH__SELF_RESERVE(S, v0, 3 * (size_t)S->nv, 0) ||
         ASH__SELF_RESERVE(S, tri, 3 * (size_t)S->nt, 0))
         return ASH_ERR_NOMEM;
-    c.out.pos = S->fpos; c.out.uv = S->fuv; c.out.idx = S->tri;
-    c.out.ps = 3; c.out.us = 2;
+    c.out.uv = S->fuv; c.out.idx = S->tri; /* no positions: the vertices' come from their masses */
+    c.out.us = 2;
     c.node_of = S->node_of;
     c.centre_of = S->centre_of;
     ash__mesh_emit(s, &c);
@@ -9551,13 +9554,12 @@ static int ash__self_continuous(ash_sheet *s, ash__buf *b, ash__self_pair *p, in
     for (k = 0; k < 4; k++)
         for (m = 0; m < 3; m++) { X1[k][m] = S->v1[3 * (size_t)p->v[k] + m]; X0[k][m] = S->v0[3 * (size_t)p->v[k] + m]; }
     /* bounds of the two sides' paths must meet */
-    for (k = 0; k < 4; k++) {
-        int side = k >= np;
+    for (k = 0; k < np; k++)
         for (m = 0; m < 3; m++) {
             double a = X0[k][m] < X1[k][m] ? X0[k][m] : X1[k][m], c = X0[k][m] < X1[k][m] ? X1[k][m] : X0[k][m];
-            if (!side) { if (a < lo[m]) lo[m] = a; if (c > hi[m]) hi[m] = c; }
+            if (a < lo[m]) lo[m] = a;
+            if (c > hi[m]) hi[m] = c;
         }
-    }
     delta = 0.05 * S->th;
     for (m = 0; m < 3; m++) {
         double a = 1e300, c = -1e300;

@@ -116,7 +116,7 @@ static void coincident_points(void)
 /* Self-collision on states it was never meant to start from: every point at one spot (all
    triangles degenerate), a sheet tangled through itself by seeded random positions, and a
    refined sheet thrown at 50 m/s into a pile: each step succeeds with every value finite or
-   fails leaving the state as it was, and no interval has to fall back to the start. */
+   fails leaving the state as it was (run_checked). */
 static void self_collision_on_degenerate_and_tangled_sheets(void)
 {
     int c;
